@@ -1,0 +1,4 @@
+//! Closed-loop simulation: the block-diagram harness ([`harness`]), time-series logs and atomic
+//! output files ([`output`]).
+
+pub mod output;

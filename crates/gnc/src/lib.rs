@@ -10,6 +10,7 @@
 //! derivatives by forward-mode automatic differentiation).
 #![deny(missing_docs)]
 
+pub mod bench;
 pub mod dynamics;
 pub mod integrate;
 pub mod linear;

@@ -1,1 +1,2 @@
-//! placeholder crate root
+//! # gnc-rocket — vertical rocket barge landing on rapier2d
+#![deny(missing_docs)]

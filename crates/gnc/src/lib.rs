@@ -11,9 +11,13 @@
 #![deny(missing_docs)]
 
 pub mod bench;
+pub mod config;
+pub mod control;
 pub mod dynamics;
+pub mod estimate;
 pub mod integrate;
 pub mod linear;
+pub mod ocp;
 pub mod rng;
 pub mod scalar;
 pub mod sim;

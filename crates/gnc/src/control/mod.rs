@@ -1,0 +1,1 @@
+//! Control laws: PID, LQR, linear MPC, real-time NMPC driver.

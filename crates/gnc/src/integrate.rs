@@ -481,9 +481,8 @@ where
                 self.y = y_new;
                 self.k1 = Some(k7);
                 self.stats.accepted += 1;
-                if !last || h_next.abs() > self.h.abs() * 0.0 {
-                    self.h = h_next;
-                }
+                // A step cut short to land on t_end says little about the natural step size.
+                self.h = if last { dir * h_next.abs().max(self.h.abs()) } else { h_next };
                 return Ok(self.t);
             }
             reject = true;

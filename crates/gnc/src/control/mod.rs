@@ -1,1 +1,4 @@
-//! Control laws: PID, LQR, linear MPC, real-time NMPC driver.
+//! Control laws: PID ([`pid`]); LQR, linear MPC and the real-time NMPC driver arrive with their
+//! issues.
+
+pub mod pid;

@@ -1,2 +1,104 @@
 //! Optimal control: problem definition, Legendre–Gauss–Lobatto pseudospectral transcription,
 //! and the sparse SQP solver.
+//!
+//! # The problem (Bolza form)
+//!
+//! minimise Φ(t_f, x(t_f)) + ∫_{t₀}^{t_f} L(t, x, u) dt subject to ẋ = f(t, x, u),
+//! x(t₀) ∈ [x0_lo, x0_hi], x(t_f) ∈ [xf_lo, xf_hi] (equalities when the bounds coincide),
+//! g_L ≤ g(t, x, u) ≤ g_U (path constraints), x_lo ≤ x ≤ x_hi, u_lo ≤ u ≤ u_hi.
+//! The dynamics come from [`crate::dynamics::Dynamics`], the costs from [`OcpCost`] and the path
+//! constraints from [`PathConstraints`], all written once against [`crate::Scalar`], so exact
+//! first and second derivatives come from forward-mode dual numbers.
+//!
+//! # The transcription ([`lgl`], [`transcription_lgl`])
+//!
+//! N+1 LGL nodes τ_k, t = (t_f−t₀)/2·τ + (t_f+t₀)/2, variables x_k, u_k at every node, cost
+//! Φ(x_N) + (t_f−t₀)/2 Σ w_k L_k and the dynamics either in integral form
+//! x_k = x₀ + (t_f−t₀)/2 Σ_j I_kj f_j, k = 1..N (the default) or in differential form
+//! Σ_j D_kj x_j = (t_f−t₀)/2 f_k, k = 0..N.
+//!
+//! # The NLP solver ([`sqp`])
+//!
+//! A sequential quadratic programming method on the transcribed NLP: exact Jacobians and
+//! Lagrangian Hessians (dual numbers), the dynamics' linearisation eliminated in each QP
+//! (states x_1..x_N expressed through x₀ and the controls: a condensed QP), QP subproblems solved
+//! by clarabel in an elastic form (ℓ1-penalised slacks on every other constraint, so every QP is
+//! feasible and an infeasible problem is detected), an ℓ1 merit function with backtracking and
+//! a second-order correction of the dynamics, Hessian regularisation to positive definiteness,
+//! and termination on scaled primal, dual and complementarity residuals.
+//!
+//! ```
+//! use gnc::ocp::{Ocp, LglSolver, LglSettings, SqpSettings, Status, OcpCost};
+//! use gnc::dynamics::Dynamics;
+//! use gnc::scalar::Scalar;
+//! use nalgebra::{SVector, Vector1, Vector2};
+//!
+//! /// Double integrator ẍ = u.
+//! struct Di;
+//! impl Dynamics<2, 1> for Di {
+//!     fn f<S: Scalar>(&self, _t: S, x: &SVector<S, 2>, u: &SVector<S, 1>) -> SVector<S, 2> {
+//!         SVector::<S, 2>::new(x[1], u[0])
+//!     }
+//! }
+//! /// Minimum energy ∫ u² dt.
+//! struct Energy;
+//! impl OcpCost<2, 1> for Energy {
+//!     fn lagrange<S: Scalar>(&self, _t: S, _x: &SVector<S, 2>, u: &SVector<S, 1>) -> S {
+//!         u[0] * u[0]
+//!     }
+//! }
+//! let ocp = Ocp::builder(Di, Energy)
+//!     .horizon(0.0, 1.0)
+//!     .initial_state(Vector2::new(0.0, 0.0))
+//!     .terminal_state(Vector2::new(1.0, 0.0))
+//!     .build()
+//!     .unwrap();
+//! let mut solver = LglSolver::new(ocp, LglSettings { nodes: 10, ..Default::default() },
+//!                                 SqpSettings::default()).unwrap();
+//! let sol = solver.solve_cold().unwrap();
+//! assert_eq!(sol.status, Status::Converged);
+//! // Analytic optimum: u = 6 − 12 t, J = 12.
+//! assert!((sol.cost - 12.0).abs() < 1e-9);
+//! ```
+
+pub mod lgl;
+pub mod problem;
+pub mod sqp;
+pub mod transcription_lgl;
+
+pub use problem::{NoPath, Ocp, OcpBuilder, OcpCost, PathConstraints};
+pub use sqp::{CondensedNlp, IterationStats, SqpSettings, SqpSolver, Status};
+pub use transcription_lgl::{Form, LglSettings, LglSolution, LglSolver, LglTranscription};
+
+/// Errors of the optimal-control layer: bad settings or problem data, non-finite values from a
+/// callback, or a QP backend failure that is not a solver status.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum OcpError {
+    /// A settings or problem field is out of range.
+    #[error("invalid setting `{field}`: {reason}")]
+    InvalidSettings {
+        /// The field name.
+        field: &'static str,
+        /// What is wrong and what is accepted.
+        reason: String,
+    },
+    /// Array dimensions do not match the problem.
+    #[error("dimension mismatch for {what}: expected {expected}, got {got}")]
+    Dimension {
+        /// What was being passed.
+        what: &'static str,
+        /// Expected length.
+        expected: usize,
+        /// Received length.
+        got: usize,
+    },
+    /// A model, cost or constraint callback returned NaN or ±∞.
+    #[error("non-finite value in {what}")]
+    NonFinite {
+        /// Where it appeared.
+        what: &'static str,
+    },
+    /// The QP backend could not be set up.
+    #[error("QP backend error: {0}")]
+    Qp(String),
+}

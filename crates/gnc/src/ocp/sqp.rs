@@ -1,0 +1,994 @@
+//! A sequential quadratic programming (SQP) solver for NLPs in *condensable* form, with
+//! clarabel as the QP backend.
+//!
+//! # The NLP ([`CondensedNlp`])
+//!
+//! Variables z = (y, w): y ∈ ℝ^{ny} dependent (the states of a transcription), w ∈ ℝ^{nw}
+//! independent (initial state, controls, …):
+//!
+//! minimise f(y, w) s.t. c(y, w) = 0 (ny equations with ∂c/∂y square and nonsingular),
+//! g_L ≤ g(y, w) ≤ g_U, w_L ≤ w ≤ w_U.
+//!
+//! # One iteration
+//!
+//! 1. Linearise; with J_y = ∂c/∂y factorised, the QP step satisfies c + J_y dy + J_w dw = 0
+//!    exactly by dy = a + S dw, a = −J_y⁻¹c, S = −J_y⁻¹J_w (condensing).
+//! 2. Reduced Hessian H_r = Zᵀ∇²ℒ Z (Z = [S; I]) of the exact Lagrangian
+//!    ℒ = f + λᵀc + μᵀg (dual numbers, element blocks), regularised by δI until a Cholesky
+//!    factorisation succeeds (so the QP is strictly convex).
+//! 3. Elastic QP (clarabel): min ½dᵀH_r d + g_rᵀd + ρ_e Σ(p+n) s.t. g_L ≤ g + G(a; 0) + G Z d + p − n ≤ g_U,
+//!    w_L ≤ w + d ≤ w_U, p, n ≥ 0. Always feasible; slacks that stay positive at the elastic
+//!    penalty ρ_e flag an infeasible linearisation.
+//! 4. Multipliers: μ, ν from the QP, λ = −J_y⁻ᵀ(∇_y f + (∇²ℒ dz)_y + G_yᵀμ).
+//! 5. ℓ1 merit φ = f + ρ(‖c‖₁ + Σ violations of g), ρ ≥ 1.5‖(λ, μ)‖∞; Armijo backtracking,
+//!    with a second-order correction y ← y − J_y⁻¹c(y + dy, w + dw) of the full step.
+//!
+//! # Termination (defaults in [`SqpSettings`])
+//!
+//! Converged when, at the current iterate with the QP's multipliers: the primal residual
+//! max(‖c‖∞, max violation of g and of the bounds) ≤ `tol_primal`; the dual residual
+//! ‖∇_w f + Sᵀ∇_y f + G_rᵀμ + ν‖∞ ≤ `tol_dual`·max(1, ‖∇f‖∞) (the y-part is zero by the choice of λ);
+//! and complementarity max |multiplier × distance to its bound| ≤ `tol_compl`·max(1, |f|).
+//! Infeasible when the linearised violation cannot be reduced (stationary point of the ℓ1
+//! infeasibility) on two consecutive iterations while the violation exceeds `tol_primal`.
+
+use super::OcpError;
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+};
+use nalgebra::{DMatrix, DVector};
+
+/// An NLP whose equality constraints c(y, w) = 0 determine the dependent variables y; see the
+/// [module documentation](self). Implemented by [`super::LglTranscription`]; implement it for
+/// other transcriptions (e.g. multiple shooting) to reuse the solver.
+pub trait CondensedNlp {
+    /// Number of dependent variables (and of equations c).
+    fn ny(&self) -> usize;
+    /// Number of independent variables.
+    fn nw(&self) -> usize;
+    /// Number of general constraints g.
+    fn ng(&self) -> usize;
+    /// Bounds on w (±∞ for none; equal for fixed).
+    fn w_bounds(&self, lo: &mut [f64], hi: &mut [f64]);
+    /// Bounds on g (±∞ for none; equal for equalities).
+    fn g_bounds(&self, lo: &mut [f64], hi: &mut [f64]);
+    /// Objective value; fills c (length ny) and g (length ng).
+    ///
+    /// # Errors
+    /// A non-finite value.
+    fn eval(&mut self, y: &[f64], w: &[f64], c: &mut [f64], g: &mut [f64]) -> Result<f64, OcpError>;
+    /// First derivatives at (y, w): the objective gradient (length ny + nw, y first), J_w = ∂c/∂w
+    /// (ny × nw) and ∂g/∂(y, w) (ng × (ny + nw)); factorises J_y = ∂c/∂y for
+    /// [`solve_jy`](Self::solve_jy). Returns `false` when J_y is singular.
+    ///
+    /// # Errors
+    /// A non-finite value.
+    fn linearize(
+        &mut self,
+        y: &[f64],
+        w: &[f64],
+        grad: &mut [f64],
+        jw: &mut DMatrix<f64>,
+        gjac: &mut DMatrix<f64>,
+    ) -> Result<bool, OcpError>;
+    /// Overwrite `b` (ny × k) with J_y⁻¹ b, using the last factorisation.
+    fn solve_jy(&self, b: &mut DMatrix<f64>);
+    /// Overwrite `b` (length ny) with J_y⁻ᵀ b.
+    fn solve_jy_t(&self, b: &mut DVector<f64>);
+    /// The Lagrangian Hessian's element structure: each block is a list of indices into
+    /// z = (y, w) (y first); the Hessian is the sum of the dense blocks on these indices.
+    fn hess_blocks(&self) -> Vec<Vec<usize>>;
+    /// The element Hessians of ℒ = f + λᵀc + μᵀg at (y, w), one per block of
+    /// [`hess_blocks`](Self::hess_blocks), written in place.
+    ///
+    /// # Errors
+    /// A non-finite value.
+    fn hess_values(
+        &mut self,
+        y: &[f64],
+        w: &[f64],
+        lambda: &[f64],
+        mu: &[f64],
+        blocks: &mut [DMatrix<f64>],
+    ) -> Result<(), OcpError>;
+}
+
+/// Settings of the SQP solver (all fields documented with their default).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SqpSettings {
+    /// Maximum SQP iterations (default 100).
+    pub max_iter: usize,
+    /// Primal tolerance: constraint violation, in the constraints' units (default 1e-9).
+    pub tol_primal: f64,
+    /// Dual tolerance, relative to max(1, ‖∇f‖∞) (default 1e-8).
+    pub tol_dual: f64,
+    /// Complementarity tolerance, relative to max(1, |f|) (default 1e-8).
+    pub tol_compl: f64,
+    /// Penalty on the elastic slacks in the QP (default 1e6); must exceed the optimal
+    /// multipliers' magnitude for the elastic QP to be exact.
+    pub elastic_penalty: f64,
+    /// Initial ℓ1 merit penalty (default 10); raised to 1.5·‖multipliers‖∞ as needed.
+    pub merit_penalty: f64,
+    /// Armijo sufficient-decrease constant (default 1e-4).
+    pub armijo: f64,
+    /// Smallest line-search step before giving up with `NumericalError` (default 1e-10).
+    pub min_step: f64,
+    /// Use the second-order correction of the dynamics on a rejected full step (default true).
+    pub second_order_correction: bool,
+    /// Largest Hessian regularisation δ before giving up (default 1e10).
+    pub max_regularization: f64,
+    /// QP (clarabel) feasibility and gap tolerance (default 1e-10).
+    pub qp_tol: f64,
+    /// QP (clarabel) iteration limit (default 100).
+    pub qp_max_iter: u32,
+    /// Let clarabel equilibrate the QP (scaling computed on the first QP, default true).
+    pub qp_equilibrate: bool,
+}
+
+impl Default for SqpSettings {
+    fn default() -> Self {
+        Self {
+            max_iter: 100,
+            tol_primal: 1e-9,
+            tol_dual: 1e-8,
+            tol_compl: 1e-8,
+            elastic_penalty: 1e6,
+            merit_penalty: 10.0,
+            armijo: 1e-4,
+            min_step: 1e-10,
+            second_order_correction: true,
+            max_regularization: 1e10,
+            qp_tol: 1e-10,
+            qp_max_iter: 100,
+            qp_equilibrate: true,
+        }
+    }
+}
+
+impl SqpSettings {
+    /// Check every field's range.
+    ///
+    /// # Errors
+    /// [`OcpError::InvalidSettings`] naming the first bad field.
+    pub fn validate(&self) -> Result<(), OcpError> {
+        let pos = |v: f64, field: &'static str| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(OcpError::InvalidSettings { field, reason: format!("must be finite and > 0, got {v}") })
+            }
+        };
+        if self.max_iter == 0 {
+            return Err(OcpError::InvalidSettings { field: "max_iter", reason: "must be ≥ 1".into() });
+        }
+        pos(self.tol_primal, "tol_primal")?;
+        pos(self.tol_dual, "tol_dual")?;
+        pos(self.tol_compl, "tol_compl")?;
+        pos(self.elastic_penalty, "elastic_penalty")?;
+        pos(self.merit_penalty, "merit_penalty")?;
+        pos(self.min_step, "min_step")?;
+        pos(self.max_regularization, "max_regularization")?;
+        pos(self.qp_tol, "qp_tol")?;
+        if !(self.armijo > 0.0 && self.armijo < 0.5) {
+            return Err(OcpError::InvalidSettings {
+                field: "armijo",
+                reason: format!("must be in (0, 0.5), got {}", self.armijo),
+            });
+        }
+        if self.qp_max_iter == 0 {
+            return Err(OcpError::InvalidSettings { field: "qp_max_iter", reason: "must be ≥ 1".into() });
+        }
+        Ok(())
+    }
+}
+
+/// How an SQP solve ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Status {
+    /// The termination tests passed.
+    Converged,
+    /// `max_iter` iterations without convergence.
+    MaxIterations,
+    /// The constraints cannot be satisfied (a stationary point of the ℓ1 infeasibility).
+    Infeasible,
+    /// Line search failure, singular dynamics Jacobian, regularisation limit or QP failure.
+    NumericalError,
+}
+
+impl std::fmt::Display for Status {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Status::Converged => "converged",
+            Status::MaxIterations => "max_iterations",
+            Status::Infeasible => "infeasible",
+            Status::NumericalError => "numerical_error",
+        })
+    }
+}
+
+/// Statistics of one SQP iteration.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct IterationStats {
+    /// Objective at the iterate.
+    pub cost: f64,
+    /// Primal residual (constraint violation).
+    pub primal: f64,
+    /// Scaled dual residual.
+    pub dual: f64,
+    /// Scaled complementarity residual.
+    pub compl: f64,
+    /// Accepted step length (0 on the last, converged iterate).
+    pub alpha: f64,
+    /// Hessian regularisation δ used.
+    pub regularization: f64,
+    /// Merit penalty ρ.
+    pub penalty: f64,
+    /// Interior-point iterations of the QP.
+    pub qp_iterations: u32,
+    /// The second-order correction was accepted.
+    pub soc: bool,
+}
+
+/// The result of [`SqpSolver::solve`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct SqpReport {
+    /// How the solve ended.
+    pub status: Status,
+    /// SQP iterations (QPs solved).
+    pub iterations: usize,
+    /// Objective at the returned point.
+    pub cost: f64,
+    /// Final primal residual.
+    pub primal: f64,
+    /// Final scaled dual residual.
+    pub dual: f64,
+    /// Final scaled complementarity residual.
+    pub compl: f64,
+    /// Total QP interior-point iterations.
+    pub qp_iterations: u32,
+}
+
+impl SqpReport {
+    /// The largest of the three KKT residuals.
+    pub fn kkt(&self) -> f64 {
+        self.primal.max(self.dual).max(self.compl)
+    }
+}
+
+/// Row kinds of the elastic QP (for the multiplier bookkeeping).
+#[derive(Clone, Copy, Debug)]
+enum Row {
+    WFix(usize),
+    WUp(usize),
+    WLo(usize),
+    GEq(usize),
+    GUp(usize),
+    GLo(usize),
+    SlackP(usize),
+    SlackN(usize),
+}
+
+/// The SQP solver and its workspace (allocated for one problem size, reused across solves:
+/// the QP's sparsity pattern and clarabel's symbolic factorisation are built once).
+pub struct SqpSolver {
+    settings: SqpSettings,
+    ny: usize,
+    nw: usize,
+    ng: usize,
+    /// Dependent variables.
+    pub y: Vec<f64>,
+    /// Independent variables.
+    pub w: Vec<f64>,
+    /// Multipliers of c.
+    pub lambda: Vec<f64>,
+    /// Multipliers of g.
+    pub mu: Vec<f64>,
+    /// Multipliers of the bounds on w.
+    pub nu: Vec<f64>,
+    /// Per-iteration statistics of the last solve.
+    pub stats: Vec<IterationStats>,
+    have_duals: bool,
+    wlo: Vec<f64>,
+    whi: Vec<f64>,
+    glo: Vec<f64>,
+    ghi: Vec<f64>,
+    c: Vec<f64>,
+    g: Vec<f64>,
+    grad: Vec<f64>,
+    jw: DMatrix<f64>,
+    gjac: DMatrix<f64>,
+    rhs: DMatrix<f64>,
+    hr: DMatrix<f64>,
+    gr: DVector<f64>,
+    gred: DMatrix<f64>,
+    g0: DVector<f64>,
+    blocks_idx: Vec<Vec<usize>>,
+    blocks: Vec<DMatrix<f64>>,
+    zb: Vec<DMatrix<f64>>,
+    hz: Vec<f64>,
+    dz: Vec<f64>,
+    lam_rhs: DVector<f64>,
+    yt: Vec<f64>,
+    wt: Vec<f64>,
+    ct: Vec<f64>,
+    gt: Vec<f64>,
+    corr: DMatrix<f64>,
+    // QP data.
+    rows: Vec<Row>,
+    n_zero: usize,
+    aq: DMatrix<f64>,
+    a_pattern: Vec<(usize, usize)>,
+    a_vals: Vec<f64>,
+    p_vals: Vec<f64>,
+    q_vals: Vec<f64>,
+    b_vals: Vec<f64>,
+    qp: Option<DefaultSolver<f64>>,
+}
+
+impl std::fmt::Debug for SqpSolver {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SqpSolver").field("ny", &self.ny).field("nw", &self.nw).field("ng", &self.ng).finish()
+    }
+}
+
+fn l1_violation(v: &[f64], lo: &[f64], hi: &[f64]) -> (f64, f64) {
+    let (mut s, mut m) = (0.0, 0.0f64);
+    for i in 0..v.len() {
+        let e = (lo[i] - v[i]).max(v[i] - hi[i]).max(0.0);
+        s += e;
+        m = m.max(e);
+    }
+    (s, m)
+}
+
+impl SqpSolver {
+    /// A solver sized for `nlp`.
+    ///
+    /// # Errors
+    /// Invalid settings.
+    pub fn new<N: CondensedNlp + ?Sized>(nlp: &N, settings: SqpSettings) -> Result<Self, OcpError> {
+        settings.validate()?;
+        let (ny, nw, ng) = (nlp.ny(), nlp.nw(), nlp.ng());
+        let mut wlo = vec![0.0; nw];
+        let mut whi = vec![0.0; nw];
+        let mut glo = vec![0.0; ng];
+        let mut ghi = vec![0.0; ng];
+        nlp.w_bounds(&mut wlo, &mut whi);
+        nlp.g_bounds(&mut glo, &mut ghi);
+        let blocks_idx = nlp.hess_blocks();
+        let blocks = blocks_idx.iter().map(|b| DMatrix::zeros(b.len(), b.len())).collect();
+        let zb = blocks_idx.iter().map(|b| DMatrix::zeros(b.len(), nw)).collect();
+        // Elastic QP rows: zero cone first, then nonnegative cone.
+        let mut rows = Vec::new();
+        for i in 0..nw {
+            if wlo[i] == whi[i] {
+                rows.push(Row::WFix(i));
+            }
+        }
+        for r in 0..ng {
+            if glo[r] == ghi[r] {
+                rows.push(Row::GEq(r));
+            }
+        }
+        let n_zero = rows.len();
+        for i in 0..nw {
+            if wlo[i] < whi[i] {
+                if whi[i].is_finite() {
+                    rows.push(Row::WUp(i));
+                }
+                if wlo[i].is_finite() {
+                    rows.push(Row::WLo(i));
+                }
+            }
+        }
+        for r in 0..ng {
+            if glo[r] < ghi[r] {
+                if ghi[r].is_finite() {
+                    rows.push(Row::GUp(r));
+                }
+                if glo[r].is_finite() {
+                    rows.push(Row::GLo(r));
+                }
+            }
+        }
+        for r in 0..ng {
+            rows.push(Row::SlackP(r));
+            rows.push(Row::SlackN(r));
+        }
+        let nq = nw + 2 * ng;
+        let m = rows.len();
+        // Structural pattern of A in CSC order.
+        let mut a_pattern = Vec::new();
+        for col in 0..nq {
+            for (ri, row) in rows.iter().enumerate() {
+                let nz = match *row {
+                    Row::WFix(i) | Row::WUp(i) | Row::WLo(i) => col == i,
+                    Row::GEq(r) | Row::GUp(r) | Row::GLo(r) => col < nw || col == nw + r || col == nw + ng + r,
+                    Row::SlackP(r) => col == nw + r,
+                    Row::SlackN(r) => col == nw + ng + r,
+                };
+                if nz {
+                    a_pattern.push((ri, col));
+                }
+            }
+        }
+        Ok(Self {
+            settings,
+            ny,
+            nw,
+            ng,
+            y: vec![0.0; ny],
+            w: vec![0.0; nw],
+            lambda: vec![0.0; ny],
+            mu: vec![0.0; ng],
+            nu: vec![0.0; nw],
+            stats: Vec::new(),
+            have_duals: false,
+            wlo,
+            whi,
+            glo,
+            ghi,
+            c: vec![0.0; ny],
+            g: vec![0.0; ng],
+            grad: vec![0.0; ny + nw],
+            jw: DMatrix::zeros(ny, nw),
+            gjac: DMatrix::zeros(ng, ny + nw),
+            rhs: DMatrix::zeros(ny, nw + 1),
+            hr: DMatrix::zeros(nw, nw),
+            gr: DVector::zeros(nw),
+            gred: DMatrix::zeros(ng, nw),
+            g0: DVector::zeros(ng),
+            blocks_idx,
+            blocks,
+            zb,
+            hz: vec![0.0; ny + nw],
+            dz: vec![0.0; ny + nw],
+            lam_rhs: DVector::zeros(ny),
+            yt: vec![0.0; ny],
+            wt: vec![0.0; nw],
+            ct: vec![0.0; ny],
+            gt: vec![0.0; ng],
+            corr: DMatrix::zeros(ny, 1),
+            rows,
+            n_zero,
+            aq: DMatrix::zeros(m, nq),
+            a_pattern,
+            a_vals: Vec::new(),
+            p_vals: vec![0.0; nw * (nw + 1) / 2],
+            q_vals: vec![0.0; nq],
+            b_vals: vec![0.0; m],
+            qp: None,
+        })
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &SqpSettings {
+        &self.settings
+    }
+
+    /// Forget the dual variables (the next solve estimates λ from stationarity and starts with
+    /// μ = ν = 0).
+    pub fn reset_duals(&mut self) {
+        self.have_duals = false;
+        self.mu.iter_mut().for_each(|v| *v = 0.0);
+        self.nu.iter_mut().for_each(|v| *v = 0.0);
+        self.lambda.iter_mut().for_each(|v| *v = 0.0);
+    }
+
+    /// Re-read the bounds on w and g from `nlp` (after changing e.g. the initial state).
+    pub fn refresh_bounds<N: CondensedNlp + ?Sized>(&mut self, nlp: &N) {
+        nlp.w_bounds(&mut self.wlo, &mut self.whi);
+        nlp.g_bounds(&mut self.glo, &mut self.ghi);
+    }
+
+    fn check_dims<N: CondensedNlp + ?Sized>(&self, nlp: &N) -> Result<(), OcpError> {
+        for (what, e, g) in [("ny", self.ny, nlp.ny()), ("nw", self.nw, nlp.nw()), ("ng", self.ng, nlp.ng())] {
+            if e != g {
+                return Err(OcpError::Dimension { what, expected: e, got: g });
+            }
+        }
+        Ok(())
+    }
+
+    fn merit(&self, f: f64, c: &[f64], g: &[f64], rho: f64) -> f64 {
+        let vc: f64 = c.iter().map(|v| v.abs()).sum();
+        let (vg, _) = l1_violation(g, &self.glo, &self.ghi);
+        f + rho * (vc + vg)
+    }
+
+    /// Solve from the primal point in [`y`](Self::y), [`w`](Self::w) (w is first projected
+    /// onto its bounds) and, if a previous solve left them, the multipliers (warm start).
+    ///
+    /// # Errors
+    /// Dimension mismatch, non-finite values from the callbacks, or a QP setup failure.
+    pub fn solve<N: CondensedNlp + ?Sized>(&mut self, nlp: &mut N) -> Result<SqpReport, OcpError> {
+        self.check_dims(nlp)?;
+        if self.y.iter().chain(&self.w).any(|v| !v.is_finite()) {
+            return Err(OcpError::NonFinite { what: "initial guess" });
+        }
+        let (ny, nw, ng) = (self.ny, self.nw, self.ng);
+        for i in 0..nw {
+            self.w[i] = self.w[i].clamp(self.wlo[i], self.whi[i]);
+        }
+        self.stats.clear();
+        self.stats.reserve(self.settings.max_iter + 1);
+        let mut rho = self.settings.merit_penalty;
+        let mut f = nlp.eval(&self.y, &self.w, &mut self.c, &mut self.g)?;
+        let mut stall = 0usize;
+        let mut qp_total = 0u32;
+        let mut report = SqpReport {
+            status: Status::MaxIterations,
+            iterations: 0,
+            cost: f,
+            primal: f64::INFINITY,
+            dual: f64::INFINITY,
+            compl: f64::INFINITY,
+            qp_iterations: 0,
+        };
+        for iter in 0..self.settings.max_iter {
+            // 1. Linearise and condense.
+            if !nlp.linearize(&self.y, &self.w, &mut self.grad, &mut self.jw, &mut self.gjac)? {
+                report.status = Status::NumericalError;
+                break;
+            }
+            for r in 0..ny {
+                self.rhs[(r, 0)] = self.c[r];
+                for j in 0..nw {
+                    self.rhs[(r, j + 1)] = self.jw[(r, j)];
+                }
+            }
+            nlp.solve_jy(&mut self.rhs);
+            // rhs column 0 = −a, columns 1.. = −S.
+            self.rhs.neg_mut();
+            if !self.rhs.iter().all(|v| v.is_finite()) {
+                report.status = Status::NumericalError;
+                break;
+            }
+            // Reduced constraint Jacobian G_r = G_w + G_y S and offset g0 = g + G_y a.
+            for r in 0..ng {
+                let mut s0 = self.g[r];
+                for k in 0..ny {
+                    s0 += self.gjac[(r, k)] * self.rhs[(k, 0)];
+                }
+                self.g0[r] = s0;
+                for j in 0..nw {
+                    let mut s = self.gjac[(r, ny + j)];
+                    for k in 0..ny {
+                        let gk = self.gjac[(r, k)];
+                        if gk != 0.0 {
+                            s += gk * self.rhs[(k, j + 1)];
+                        }
+                    }
+                    self.gred[(r, j)] = s;
+                }
+            }
+            // First-iteration multiplier estimate from y-stationarity.
+            if !self.have_duals {
+                self.estimate_lambda(nlp, false);
+                self.have_duals = true;
+            }
+            // 2. Exact Lagrangian Hessian blocks and the reduced Hessian.
+            nlp.hess_values(&self.y, &self.w, &self.lambda, &self.mu, &mut self.blocks)?;
+            self.reduce_hessian();
+            // Linear term gr = ∇_w f + Sᵀ(∇_y f + (H za)_y) + (H za)_w, za = (a, 0).
+            for v in 0..ny {
+                self.dz[v] = self.rhs[(v, 0)];
+            }
+            for v in ny..ny + nw {
+                self.dz[v] = 0.0;
+            }
+            self.hess_times_dz();
+            for j in 0..nw {
+                let mut s = self.grad[ny + j] + self.hz[ny + j];
+                for k in 0..ny {
+                    s += self.rhs[(k, j + 1)] * (self.grad[k] + self.hz[k]);
+                }
+                self.gr[j] = s;
+            }
+            let Some(delta) = self.regularize() else {
+                report.status = Status::NumericalError;
+                break;
+            };
+            // 3. The elastic QP.
+            let qp_iters = match self.solve_qp(rho)? {
+                Some(it) => it,
+                None => {
+                    report.status = Status::NumericalError;
+                    break;
+                }
+            };
+            qp_total += qp_iters;
+            let sol = &self.qp.as_ref().expect("QP solver exists after solve_qp").solution;
+            // Step in w and the slacks' linearised violation.
+            let d: Vec<f64> = sol.x[..nw].to_vec();
+            let v_lin: f64 = sol.x[nw..].iter().map(|v| v.max(0.0)).sum();
+            // Multipliers μ, ν from the QP duals.
+            self.mu.iter_mut().for_each(|v| *v = 0.0);
+            self.nu.iter_mut().for_each(|v| *v = 0.0);
+            for (ri, row) in self.rows.iter().enumerate() {
+                let z = sol.z[ri];
+                match *row {
+                    Row::WFix(i) | Row::WUp(i) => self.nu[i] += z,
+                    Row::WLo(i) => self.nu[i] -= z,
+                    Row::GEq(r) | Row::GUp(r) => self.mu[r] += z,
+                    Row::GLo(r) => self.mu[r] -= z,
+                    Row::SlackP(_) | Row::SlackN(_) => {}
+                }
+            }
+            // Residuals at the current iterate.
+            let (vc1, mc) = (self.c.iter().map(|v| v.abs()).sum::<f64>(), self.c.iter().fold(0.0f64, |m, v| m.max(v.abs())));
+            let (vg1, mg) = l1_violation(&self.g, &self.glo, &self.ghi);
+            let (_, mw) = l1_violation(&self.w, &self.wlo, &self.whi);
+            let primal = mc.max(mg).max(mw);
+            let gscale = self.grad.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+            let mut dual = 0.0f64;
+            for j in 0..nw {
+                let mut s = self.grad[ny + j] + self.nu[j];
+                for k in 0..ny {
+                    s += self.rhs[(k, j + 1)] * self.grad[k];
+                }
+                for r in 0..ng {
+                    s += self.gred[(r, j)] * self.mu[r];
+                }
+                dual = dual.max(s.abs());
+            }
+            dual /= gscale;
+            let mut compl = 0.0f64;
+            for r in 0..ng {
+                if self.glo[r] < self.ghi[r] {
+                    let m = self.mu[r];
+                    let dist = if m > 0.0 { self.ghi[r] - self.g[r] } else { self.g[r] - self.glo[r] };
+                    if dist.is_finite() {
+                        compl = compl.max((m * dist).abs());
+                    }
+                }
+            }
+            for i in 0..nw {
+                if self.wlo[i] < self.whi[i] {
+                    let m = self.nu[i];
+                    let dist = if m > 0.0 { self.whi[i] - self.w[i] } else { self.w[i] - self.wlo[i] };
+                    if dist.is_finite() {
+                        compl = compl.max((m * dist).abs());
+                    }
+                }
+            }
+            compl /= f.abs().max(1.0);
+            let mut st = IterationStats {
+                cost: f,
+                primal,
+                dual,
+                compl,
+                alpha: 0.0,
+                regularization: delta,
+                penalty: rho,
+                qp_iterations: qp_iters,
+                soc: false,
+            };
+            report.iterations = iter + 1;
+            report.cost = f;
+            report.primal = primal;
+            report.dual = dual;
+            report.compl = compl;
+            report.qp_iterations = qp_total;
+            if primal <= self.settings.tol_primal
+                && dual <= self.settings.tol_dual
+                && compl <= self.settings.tol_compl
+            {
+                self.estimate_lambda(nlp, true);
+                self.stats.push(st);
+                report.status = Status::Converged;
+                return Ok(report);
+            }
+            // Infeasibility: the linearised violation cannot be reduced.
+            let v0 = vc1 + vg1;
+            if primal > self.settings.tol_primal && v_lin > 0.5 * self.settings.tol_primal * (ng.max(1) as f64)
+                && v0 - v_lin <= 1e-6 * v0.max(1e-12)
+            {
+                stall += 1;
+                if stall >= 2 {
+                    self.stats.push(st);
+                    report.status = Status::Infeasible;
+                    return Ok(report);
+                }
+            } else {
+                stall = 0;
+            }
+            // 4. Full step dz = (a + S d, d) and the dynamics multipliers.
+            for v in 0..ny {
+                let mut s = self.rhs[(v, 0)];
+                for j in 0..nw {
+                    s += self.rhs[(v, j + 1)] * d[j];
+                }
+                self.dz[v] = s;
+            }
+            self.dz[ny..].copy_from_slice(&d);
+            self.hess_times_dz();
+            for k in 0..ny {
+                let mut s = self.grad[k] + self.hz[k];
+                for r in 0..ng {
+                    s += self.gjac[(r, k)] * self.mu[r];
+                }
+                self.lam_rhs[k] = -s;
+            }
+            nlp.solve_jy_t(&mut self.lam_rhs);
+            let lam_new = self.lam_rhs.as_slice().to_vec();
+            // 5. Merit penalty and line search.
+            let mult = lam_new.iter().chain(&self.mu).fold(0.0f64, |m, v| m.max(v.abs()));
+            if rho < 1.5 * mult {
+                rho = (1.5 * mult).max(2.0 * rho);
+            }
+            st.penalty = rho;
+            let phi0 = f + rho * v0;
+            let gdz: f64 = self.grad.iter().zip(&self.dz).map(|(a, b)| a * b).sum();
+            let mut dphi = gdz - rho * (v0 - v_lin);
+            if dphi > 0.0 {
+                dphi = -dphi.abs();
+            }
+            let mut alpha = 1.0;
+            let mut accepted = false;
+            while alpha >= self.settings.min_step {
+                for v in 0..ny {
+                    self.yt[v] = self.y[v] + alpha * self.dz[v];
+                }
+                for j in 0..nw {
+                    self.wt[j] = (self.w[j] + alpha * self.dz[ny + j]).clamp(self.wlo[j], self.whi[j]);
+                }
+                let ft = nlp.eval(&self.yt, &self.wt, &mut self.ct, &mut self.gt);
+                let phit = match ft {
+                    Ok(ft) => Some((ft, self.merit(ft, &self.ct, &self.gt, rho))),
+                    Err(OcpError::NonFinite { .. }) => None,
+                    Err(e) => return Err(e),
+                };
+                if let Some((ft, phit)) = phit {
+                    if phit <= phi0 + self.settings.armijo * alpha * dphi {
+                        f = ft;
+                        accepted = true;
+                    } else if alpha == 1.0 && self.settings.second_order_correction {
+                        // Second-order correction of the dynamics with the current factorisation.
+                        for v in 0..ny {
+                            self.corr[(v, 0)] = self.ct[v];
+                        }
+                        nlp.solve_jy(&mut self.corr);
+                        for v in 0..ny {
+                            self.yt[v] -= self.corr[(v, 0)];
+                        }
+                        if let Ok(fs) = nlp.eval(&self.yt, &self.wt, &mut self.ct, &mut self.gt) {
+                            let phis = self.merit(fs, &self.ct, &self.gt, rho);
+                            if phis <= phi0 + self.settings.armijo * dphi {
+                                f = fs;
+                                accepted = true;
+                                st.soc = true;
+                            }
+                        }
+                    }
+                }
+                if accepted {
+                    break;
+                }
+                alpha *= 0.5;
+            }
+            st.alpha = if accepted { alpha } else { 0.0 };
+            self.stats.push(st);
+            if !accepted {
+                report.status = Status::NumericalError;
+                break;
+            }
+            std::mem::swap(&mut self.y, &mut self.yt);
+            std::mem::swap(&mut self.w, &mut self.wt);
+            std::mem::swap(&mut self.c, &mut self.ct);
+            std::mem::swap(&mut self.g, &mut self.gt);
+            self.lambda.copy_from_slice(&lam_new);
+            report.cost = f;
+        }
+        Ok(report)
+    }
+
+    /// λ = −J_y⁻ᵀ(∇_y f + G_yᵀμ) (the y-stationarity estimate; needs a current factorisation).
+    fn estimate_lambda<N: CondensedNlp + ?Sized>(&mut self, nlp: &N, _final: bool) {
+        for k in 0..self.ny {
+            let mut s = self.grad[k];
+            for r in 0..self.ng {
+                s += self.gjac[(r, k)] * self.mu[r];
+            }
+            self.lam_rhs[k] = -s;
+        }
+        nlp.solve_jy_t(&mut self.lam_rhs);
+        if self.lam_rhs.iter().all(|v| v.is_finite()) {
+            self.lambda.copy_from_slice(self.lam_rhs.as_slice());
+        }
+    }
+
+    /// hz = H dz by the element blocks.
+    fn hess_times_dz(&mut self) {
+        self.hz.iter_mut().for_each(|v| *v = 0.0);
+        for (idx, h) in self.blocks_idx.iter().zip(&self.blocks) {
+            for (a, &ia) in idx.iter().enumerate() {
+                let mut s = 0.0;
+                for (b, &ib) in idx.iter().enumerate() {
+                    s += h[(a, b)] * self.dz[ib];
+                }
+                self.hz[ia] += s;
+            }
+        }
+    }
+
+    /// H_r = Σ_b Z_bᵀ H_b Z_b with Z = [S; I].
+    fn reduce_hessian(&mut self) {
+        let (ny, nw) = (self.ny, self.nw);
+        self.hr.fill(0.0);
+        for ((idx, h), zb) in self.blocks_idx.iter().zip(&self.blocks).zip(self.zb.iter_mut()) {
+            for (a, &v) in idx.iter().enumerate() {
+                if v < ny {
+                    for j in 0..nw {
+                        zb[(a, j)] = self.rhs[(v, j + 1)];
+                    }
+                } else {
+                    for j in 0..nw {
+                        zb[(a, j)] = 0.0;
+                    }
+                    zb[(a, v - ny)] = 1.0;
+                }
+            }
+            let hz = h * &*zb;
+            self.hr.gemm_tr(1.0, zb, &hz, 1.0);
+        }
+        // Symmetrise against rounding.
+        for i in 0..nw {
+            for j in 0..i {
+                let m = 0.5 * (self.hr[(i, j)] + self.hr[(j, i)]);
+                self.hr[(i, j)] = m;
+                self.hr[(j, i)] = m;
+            }
+        }
+    }
+
+    /// Add δI to H_r until a Cholesky factorisation (of H_r + tiny·I) succeeds; returns δ.
+    fn regularize(&mut self) -> Option<f64> {
+        let nw = self.nw;
+        let scale = (0..nw).fold(1.0f64, |m, i| m.max(self.hr[(i, i)].abs()));
+        let tiny = 1e-12 * scale;
+        let mut delta = 0.0;
+        loop {
+            let mut t = self.hr.clone();
+            for i in 0..nw {
+                t[(i, i)] += delta + tiny;
+            }
+            if t.cholesky().is_some() {
+                break;
+            }
+            delta = if delta == 0.0 { 1e-8 * scale } else { delta * 10.0 };
+            if delta > self.settings.max_regularization {
+                return None;
+            }
+        }
+        if delta > 0.0 {
+            for i in 0..nw {
+                self.hr[(i, i)] += delta;
+            }
+        }
+        Some(delta)
+    }
+
+    /// Fill and solve the elastic QP; returns the QP iterations, or `None` when clarabel failed.
+    fn solve_qp(&mut self, _rho: f64) -> Result<Option<u32>, OcpError> {
+        let (nw, ng) = (self.nw, self.ng);
+        let nq = nw + 2 * ng;
+        let rho_e = self.settings.elastic_penalty;
+        // P (upper triangle of H_r, column-major).
+        let mut k = 0;
+        for j in 0..nw {
+            for i in 0..=j {
+                self.p_vals[k] = self.hr[(i, j)];
+                k += 1;
+            }
+        }
+        for j in 0..nw {
+            self.q_vals[j] = self.gr[j];
+        }
+        for j in nw..nq {
+            self.q_vals[j] = rho_e;
+        }
+        self.aq.fill(0.0);
+        for (ri, row) in self.rows.iter().enumerate() {
+            let (sign, b) = match *row {
+                Row::WFix(i) => {
+                    self.aq[(ri, i)] = 1.0;
+                    (0.0, self.wlo[i] - self.w[i])
+                }
+                Row::WUp(i) => {
+                    self.aq[(ri, i)] = 1.0;
+                    (0.0, self.whi[i] - self.w[i])
+                }
+                Row::WLo(i) => {
+                    self.aq[(ri, i)] = -1.0;
+                    (0.0, self.w[i] - self.wlo[i])
+                }
+                Row::GEq(r) => (1.0, self.glo[r] - self.g0[r]),
+                Row::GUp(r) => (1.0, self.ghi[r] - self.g0[r]),
+                Row::GLo(r) => (-1.0, self.g0[r] - self.glo[r]),
+                Row::SlackP(r) => {
+                    self.aq[(ri, nw + r)] = -1.0;
+                    (0.0, 0.0)
+                }
+                Row::SlackN(r) => {
+                    self.aq[(ri, nw + ng + r)] = -1.0;
+                    (0.0, 0.0)
+                }
+            };
+            if sign != 0.0 {
+                let r = match *row {
+                    Row::GEq(r) | Row::GUp(r) | Row::GLo(r) => r,
+                    _ => unreachable!("only g rows carry a sign"),
+                };
+                for j in 0..nw {
+                    self.aq[(ri, j)] = sign * self.gred[(r, j)];
+                }
+                self.aq[(ri, nw + r)] = sign;
+                self.aq[(ri, nw + ng + r)] = -sign;
+            }
+            self.b_vals[ri] = b;
+        }
+        self.a_vals.clear();
+        for &(r, c) in &self.a_pattern {
+            self.a_vals.push(self.aq[(r, c)]);
+        }
+        if self.p_vals.iter().chain(&self.q_vals).chain(&self.a_vals).chain(&self.b_vals).any(|v| !v.is_finite())
+        {
+            return Ok(None);
+        }
+        if self.qp.is_none() {
+            let mut colptr = vec![0usize; nq + 1];
+            let mut rowval = Vec::with_capacity(self.p_vals.len());
+            for j in 0..nq {
+                if j < nw {
+                    rowval.extend(0..=j);
+                }
+                colptr[j + 1] = rowval.len();
+            }
+            let p = CscMatrix::new(nq, nq, colptr, rowval, self.p_vals.clone());
+            let mut acol = vec![0usize; nq + 1];
+            let mut arow = Vec::with_capacity(self.a_pattern.len());
+            for &(r, c) in &self.a_pattern {
+                arow.push(r);
+                acol[c + 1] += 1;
+            }
+            for j in 0..nq {
+                acol[j + 1] += acol[j];
+            }
+            let a = CscMatrix::new(self.rows.len(), nq, acol, arow, self.a_vals.clone());
+            let cones = [
+                SupportedConeT::ZeroConeT(self.n_zero),
+                SupportedConeT::NonnegativeConeT(self.rows.len() - self.n_zero),
+            ];
+            let settings: DefaultSettings<f64> = DefaultSettingsBuilder::default()
+                .verbose(false)
+                .presolve_enable(false)
+                .input_sparse_dropzeros(false)
+                .equilibrate_enable(self.settings.qp_equilibrate)
+                .max_iter(self.settings.qp_max_iter)
+                .tol_gap_abs(self.settings.qp_tol)
+                .tol_gap_rel(self.settings.qp_tol)
+                .tol_feas(self.settings.qp_tol)
+                .tol_ktratio(1e-8)
+                .build()
+                .map_err(|e| OcpError::Qp(e.to_string()))?;
+            let s = DefaultSolver::new(&p, &self.q_vals, &a, &self.b_vals, &cones, settings)
+                .map_err(|e| OcpError::Qp(e.to_string()))?;
+            self.qp = Some(s);
+        } else {
+            let qp = self.qp.as_mut().expect("checked");
+            qp.update_P(&self.p_vals).map_err(|e| OcpError::Qp(e.to_string()))?;
+            qp.update_q(&self.q_vals).map_err(|e| OcpError::Qp(e.to_string()))?;
+            qp.update_A(&self.a_vals).map_err(|e| OcpError::Qp(e.to_string()))?;
+            qp.update_b(&self.b_vals).map_err(|e| OcpError::Qp(e.to_string()))?;
+        }
+        let qp = self.qp.as_mut().expect("created above");
+        qp.solve();
+        match qp.solution.status {
+            SolverStatus::Solved | SolverStatus::AlmostSolved => Ok(Some(qp.solution.iterations)),
+            _ => Ok(None),
+        }
+    }
+}

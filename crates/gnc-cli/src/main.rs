@@ -1,1 +1,140 @@
-fn main() {}
+//! `gnc`: run scenarios and benchmarks of the gnc toolkit.
+//!
+//! Exit codes: 0 success; 1 a run failed; 2 bad input (scenario file, arguments).
+
+mod bench;
+mod cart_pendulum;
+mod scenario;
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+#[derive(Parser)]
+#[command(name = "gnc", version, about = "Guidance, navigation and control toolkit")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a scenario file or built-in scenario; with no argument, the whole built-in suite.
+    Run {
+        /// Scenario file path, or the name of a built-in scenario.
+        scenario: Option<String>,
+        /// Results folder (each scenario writes into OUT/<name>/).
+        #[arg(long, default_value = "gnc-out")]
+        out: PathBuf,
+        /// Override the scenario's seed.
+        #[arg(long)]
+        seed: Option<u64>,
+    },
+    /// List the built-in scenarios.
+    Scenarios,
+    /// Measure the performance figures.
+    Bench {
+        /// Print one JSON object `{name: {median, unit, p99}}`.
+        #[arg(long)]
+        json: bool,
+        /// Only figures whose name starts with this prefix.
+        #[arg(long)]
+        filter: Option<String>,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Run { scenario, out, seed } => run(scenario.as_deref(), &out, seed),
+        Command::Scenarios => {
+            for (f, text) in scenario::BUILTIN {
+                match scenario::parse(f, text) {
+                    Ok(s) => println!("{:<24} {:<20} {}", s.name, s.kind.name(), s.description),
+                    Err(e) => println!("{f}: {e}"),
+                }
+            }
+            ExitCode::SUCCESS
+        }
+        Command::Bench { json, filter } => {
+            let figs = bench::all(filter.as_deref());
+            if json {
+                let map: serde_json::Map<String, serde_json::Value> = figs
+                    .iter()
+                    .map(|f| (f.name.clone(), serde_json::to_value(f).expect("serialisable")))
+                    .collect();
+                println!("{}", serde_json::Value::Object(map));
+            } else {
+                for f in &figs {
+                    let p99 = f.p99.map(|p| format!("  (p99 {p:.4})")).unwrap_or_default();
+                    println!("{:<36} {:>14.4} {:?}{p99}", f.name, f.median, f.unit);
+                }
+            }
+            ExitCode::SUCCESS
+        }
+    }
+}
+
+fn run(arg: Option<&str>, out: &std::path::Path, seed: Option<u64>) -> ExitCode {
+    // Load and validate everything first: a bad file leaves nothing behind.
+    let scenarios = match arg {
+        Some(a) => match scenario::load(a) {
+            Ok(s) => vec![s],
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::from(2);
+            }
+        },
+        None => {
+            let mut v = Vec::new();
+            for (f, text) in scenario::BUILTIN {
+                match scenario::parse(&format!("<built-in {f}>"), text) {
+                    Ok(s) => v.push(s),
+                    Err(e) => {
+                        eprintln!("error: {e}");
+                        return ExitCode::from(2);
+                    }
+                }
+            }
+            v
+        }
+    };
+    let n = scenarios.len();
+    let mut rows = Vec::new();
+    let mut failed = false;
+    for (i, s) in scenarios.iter().enumerate() {
+        let seed = seed.unwrap_or(s.seed);
+        eprintln!("[{}/{n}] {} ({}) …", i + 1, s.name, s.kind.name());
+        let t0 = Instant::now();
+        match s.kind.run(&s.name, seed) {
+            Ok((mut summary, mut files)) => {
+                let dir = out.join(&s.name);
+                summary.files = files.names();
+                summary.files.push("summary.json".into());
+                files.add(
+                    "summary.json",
+                    serde_json::to_string_pretty(&summary).expect("serialisable") + "\n",
+                );
+                if let Err(e) = files.commit(&dir) {
+                    eprintln!("error: writing results: {e}");
+                    return ExitCode::from(1);
+                }
+                rows.push((summary, t0.elapsed().as_secs_f64(), dir));
+            }
+            Err(e) => {
+                eprintln!("error: scenario `{}` failed: {e}", s.name);
+                failed = true;
+            }
+        }
+    }
+    println!("{:<22} {:<18} {:>8}  results", "scenario", "kind", "wall s");
+    for (s, secs, dir) in &rows {
+        let metrics: Vec<String> = s.metrics.iter().map(|(k, v)| format!("{k}={v:.4e}")).collect();
+        println!("{:<22} {:<18} {:>8.2}  {}", s.scenario, s.kind, secs, dir.display());
+        println!("    {}", metrics.join("  "));
+        let counts: Vec<String> = s.counts.iter().map(|(k, v)| format!("{k}={v}")).collect();
+        println!("    {}", counts.join("  "));
+    }
+    if failed { ExitCode::from(1) } else { ExitCode::SUCCESS }
+}

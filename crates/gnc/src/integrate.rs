@@ -151,10 +151,10 @@ impl Dp54Settings {
         if !(self.h_min >= 0.0 && self.h_min.is_finite()) {
             return bad("h_min", "a finite number >= 0");
         }
-        if let Some(h) = self.h0 {
-            if !(h.is_finite() && h != 0.0) {
-                return bad("h0", "a finite non-zero number");
-            }
+        if let Some(h) = self.h0
+            && !(h.is_finite() && h != 0.0)
+        {
+            return bad("h0", "a finite non-zero number");
         }
         if !(self.safety > 0.0 && self.safety < 1.0) {
             return bad("safety", "a number in (0, 1)");

@@ -106,10 +106,10 @@ pub struct RunSummary {
 /// Any I/O error, with the path in its message.
 pub fn write_atomic(path: &Path, contents: &[u8]) -> std::io::Result<()> {
     let ctx = |e: std::io::Error| std::io::Error::new(e.kind(), format!("{}: {e}", path.display()));
-    if let Some(dir) = path.parent() {
-        if !dir.as_os_str().is_empty() {
-            std::fs::create_dir_all(dir).map_err(ctx)?;
-        }
+    if let Some(dir) = path.parent()
+        && !dir.as_os_str().is_empty()
+    {
+        std::fs::create_dir_all(dir).map_err(ctx)?;
     }
     let mut tmp = PathBuf::from(path);
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();

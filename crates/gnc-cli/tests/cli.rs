@@ -1,0 +1,90 @@
+//! The `gnc` binary as a user meets it: runs, determinism, bad input, benchmarks.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn gnc(args: &[&str], cwd: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_gnc")).args(args).current_dir(cwd).output().expect("gnc runs")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("gnc-cli-test-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn same_seed_gives_byte_identical_csv_and_another_seed_differs() {
+    let d = scratch("det");
+    let run = |out: &str, seed: &str| {
+        let o = gnc(&["run", "cart-pendulum", "--out", out, "--seed", seed], &d);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        std::fs::read(d.join(out).join("cart-pendulum/log.csv")).unwrap()
+    };
+    let a = run("a", "5");
+    let b = run("b", "5");
+    let c = run("c", "6");
+    assert_eq!(a, b);
+    assert_ne!(a, c);
+    let summary = std::fs::read_to_string(d.join("a/cart-pendulum/summary.json")).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&summary).unwrap();
+    assert_eq!(v["seed"], 5);
+}
+
+#[test]
+fn bad_scenarios_exit_2_name_the_key_and_leave_nothing_behind() {
+    let d = scratch("bad");
+    let cases: &[(&str, &str, &[&str])] = &[
+        (
+            "unknown.toml",
+            "name = \"u\"\n[cart-pendulum]\nt_end = 3.0\n",
+            &["unknown.toml:3:1", "t_end", "t_end_s"],
+        ),
+        (
+            "type.toml",
+            "name = \"w\"\n[cart-pendulum]\nt_end_s = \"ten\"\n",
+            &["type.toml:3:", "t_end_s", "f64"],
+        ),
+        (
+            "range.toml",
+            "name = \"r\"\n[cart-pendulum]\nangle_rate_hz = 0.0\n",
+            &["range.toml:3:1", "cart-pendulum.angle_rate_hz", "> 0"],
+        ),
+        ("syntax.toml", "name = \"s\"\n[cart-pendulum\n", &["syntax.toml:2:"]),
+    ];
+    for (file, text, needles) in cases {
+        std::fs::write(d.join(file), text).unwrap();
+        let o = gnc(&["run", file, "--out", "out"], &d);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{file}: {err}");
+        for n in *needles {
+            assert!(err.contains(n), "{file}: `{n}` not in: {err}");
+        }
+        assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
+        assert!(!d.join("out").exists(), "{file}: output folder created");
+    }
+    let o = gnc(&["run", "missing.toml", "--out", "out"], &d);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("missing.toml"));
+    assert!(!d.join("out").exists());
+}
+
+#[test]
+fn bench_json_reports_the_integrator_figures() {
+    let d = scratch("bench");
+    let o = gnc(&["bench", "--json", "--filter", "integrate."], &d);
+    assert!(o.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    for k in ["integrate.rk4_step_6", "integrate.dp54_step_6"] {
+        assert!(v[k]["median"].as_f64().unwrap() > 0.0, "{k}: {v}");
+        assert_eq!(v[k]["unit"], "ns");
+    }
+}
+
+#[test]
+fn scenarios_lists_the_builtins() {
+    let o = gnc(&["scenarios"], &scratch("list"));
+    assert!(o.status.success());
+    assert!(String::from_utf8_lossy(&o.stdout).contains("cart-pendulum"));
+}

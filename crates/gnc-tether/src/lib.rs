@@ -5,4 +5,5 @@
 //! benchmark of the seed's section 5.4.
 #![deny(missing_docs)]
 
+pub mod params;
 pub mod rigid;

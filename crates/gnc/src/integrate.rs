@@ -495,7 +495,8 @@ where
     ///
     /// Events are checked on each accepted step by the sign of g at the step's ends and located
     /// on the dense output by the Illinois (modified regula falsi) method to
-    /// `event_tol · |h|`; on an event the integrator's state is set to the located point.
+    /// `event_tol · |h|`; on an event the integrator's state is set to the located point, on the far
+    /// side of the crossing, so calling again continues without reporting the same event twice.
     ///
     /// # Errors
     /// As [`step`](Self::step), plus [`IntegrateError::TooManySteps`].

@@ -30,6 +30,10 @@ enum Command {
         /// Override the scenario's seed.
         #[arg(long)]
         seed: Option<u64>,
+        /// Skip scenarios whose results folder already holds a complete run of the same input
+        /// (same scenario text and seed).
+        #[arg(long)]
+        resume: bool,
     },
     /// List the built-in scenarios.
     Scenarios,
@@ -47,7 +51,7 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
-        Command::Run { scenario, out, seed } => run(scenario.as_deref(), &out, seed),
+        Command::Run { scenario, out, seed, resume } => run(scenario.as_deref(), &out, seed, resume),
         Command::Scenarios => {
             for (f, text) in scenario::BUILTIN {
                 match scenario::parse(f, text) {
@@ -76,7 +80,7 @@ fn main() -> ExitCode {
     }
 }
 
-fn run(arg: Option<&str>, out: &std::path::Path, seed: Option<u64>) -> ExitCode {
+fn run(arg: Option<&str>, out: &std::path::Path, seed: Option<u64>, resume: bool) -> ExitCode {
     // Load and validate everything first: a bad file leaves nothing behind.
     let scenarios = match arg {
         Some(a) => match scenario::load(a) {
@@ -102,14 +106,28 @@ fn run(arg: Option<&str>, out: &std::path::Path, seed: Option<u64>) -> ExitCode 
     };
     let n = scenarios.len();
     let mut rows = Vec::new();
+    let mut cached = Vec::new();
     let mut failed = false;
     for (i, s) in scenarios.iter().enumerate() {
         let seed = seed.unwrap_or(s.seed);
+        let dir = out.join(&s.name);
+        // The exact input of this run: the scenario text and the seed actually used.
+        let input = format!("# seed used: {seed}\n{}", s.text);
+        if resume
+            && std::fs::read_to_string(dir.join("input.toml")).is_ok_and(|old| old == input)
+            && let Some(summary) = std::fs::read_to_string(dir.join("summary.json"))
+                .ok()
+                .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        {
+            eprintln!("[{}/{n}] {} — already complete, skipped (--resume)", i + 1, s.name);
+            cached.push((s.name.clone(), summary));
+            continue;
+        }
         eprintln!("[{}/{n}] {} ({}) …", i + 1, s.name, s.kind.name());
         let t0 = Instant::now();
         match s.kind.run(&s.name, seed) {
             Ok((mut summary, mut files)) => {
-                let dir = out.join(&s.name);
+                files.add("input.toml", input);
                 summary.files = files.names();
                 summary.files.push("summary.json".into());
                 files.add(
@@ -135,6 +153,9 @@ fn run(arg: Option<&str>, out: &std::path::Path, seed: Option<u64>) -> ExitCode 
         println!("    {}", metrics.join("  "));
         let counts: Vec<String> = s.counts.iter().map(|(k, v)| format!("{k}={v}")).collect();
         println!("    {}", counts.join("  "));
+    }
+    for (name, _) in &cached {
+        println!("{name:<22} (unchanged since the last run: {})", out.join(name).display());
     }
     if failed { ExitCode::from(1) } else { ExitCode::SUCCESS }
 }

@@ -71,6 +71,8 @@ pub struct Scenario {
     pub seed: u64,
     /// What to run.
     pub kind: Kind,
+    /// The scenario's source text (copied into the results for provenance and `--resume`).
+    pub text: String,
 }
 
 /// A scenario that could not be loaded: one line, `file:line:column: message`.
@@ -169,7 +171,13 @@ pub fn parse(origin: &str, text: &str) -> Result<Scenario, LoadError> {
             e.value, e.accepted
         )));
     }
-    Ok(Scenario { name: file.name, description: file.description, seed: file.seed, kind })
+    Ok(Scenario {
+        name: file.name,
+        description: file.description,
+        seed: file.seed,
+        kind,
+        text: text.to_string(),
+    })
 }
 
 /// Load a scenario from a file path or a built-in name (with or without `.toml`).

@@ -88,3 +88,16 @@ fn scenarios_lists_the_builtins() {
     assert!(o.status.success());
     assert!(String::from_utf8_lossy(&o.stdout).contains("cart-pendulum"));
 }
+
+#[test]
+fn resume_skips_completed_runs_of_the_same_input_only() {
+    let d = scratch("resume");
+    let o = gnc(&["run", "cart-pendulum", "--out", "o"], &d);
+    assert!(o.status.success());
+    let o = gnc(&["run", "cart-pendulum", "--out", "o", "--resume"], &d);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("skipped"), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = gnc(&["run", "cart-pendulum", "--out", "o", "--resume", "--seed", "9"], &d);
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("skipped"));
+    let input = std::fs::read_to_string(d.join("o/cart-pendulum/input.toml")).unwrap();
+    assert!(input.starts_with("# seed used: 9\n"));
+}

@@ -5,5 +5,7 @@
 //! benchmark of the seed's section 5.4.
 #![deny(missing_docs)]
 
+pub mod bench;
+pub mod estimation;
 pub mod params;
 pub mod rigid;

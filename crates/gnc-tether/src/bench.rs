@@ -1,0 +1,138 @@
+//! Performance figures of the tether estimators for `gnc bench --json`.
+//!
+//! Each figure is one predict + update of a filter on the planar 4-state [`ClassicTether`]
+//! with process noise on θ'' and Λ'' (n_v = 2) and the 3 measurements of
+//! [`PlanarTensionReel`] (tension vector and reel rate), along a precomputed noisy truth
+//! trajectory (the filter is reset when the trajectory wraps, one reset per 1000 steps).
+//!
+//! - `estimate.ckf_step_tether`: [`Ckf::step_seed`], the seed's single pass over
+//!   x_a = [x; v; w], n_a = 4 + 2 + 3 = 9, 18 cubature points (target median ≤ 5 µs).
+//! - `estimate.srckf_step_tether`: [`SrCkf`] predict + update (target ≤ 10 µs).
+//! - `estimate.ukf_step_tether`, `estimate.ekf_step_tether`: [`Ukf`], [`Ekf`] predict + update.
+
+use crate::estimation::{PlanarTensionReel, planar_process};
+use crate::rigid::ClassicTether;
+use gnc::bench::{Figure, Unit, time_per_call};
+use gnc::dynamics::MeasurementModel;
+use gnc::estimate::{Ckf, Ekf, Filter, SrCkf, Ukf, UkfSettings};
+use gnc::rng::{normal, stream};
+use nalgebra::{Matrix3, Matrix4, Vector1, Vector3, Vector4};
+
+/// Time budget per figure (s).
+const BUDGET_S: f64 = 1.0;
+/// Filter step (rad of orbit; ≈ 7 s in LEO).
+const DT: f64 = 0.00625;
+const STEPS: usize = 1000;
+
+/// The benchmark's truth: states, inputs and noisy measurements along a libration under the
+/// radial-equilibrium tension u = 3 with a small tension ripple.
+pub(crate) struct Track {
+    pub y: Vec<Vector3<f64>>,
+    pub u: Vec<Vector1<f64>>,
+    pub x0: Vector4<f64>,
+    pub p0: Matrix4<f64>,
+    pub r: Matrix3<f64>,
+}
+
+pub(crate) fn track(seed: u64) -> Track {
+    let mut rng = stream(seed, "bench.tether.measurements");
+    let sig = Vector3::new(0.02, 0.02, 2e-3);
+    let mut x = Vector4::new(0.15, 0.0, 1.0, 0.0);
+    let (mut y, mut u) = (Vec::with_capacity(STEPS), Vec::with_capacity(STEPS));
+    for k in 0..STEPS {
+        let uk = Vector1::new(3.0 + 0.05 * (0.01 * k as f64).sin());
+        x = gnc::linear::rk4_model_step(&ClassicTether, k as f64 * DT, &x, &uk, DT);
+        let yk = PlanarTensionReel.h((k + 1) as f64 * DT, &x, &uk)
+            + Vector3::new(sig[0] * normal(&mut rng), sig[1] * normal(&mut rng), sig[2] * normal(&mut rng));
+        y.push(yk);
+        u.push(uk);
+    }
+    Track {
+        y,
+        u,
+        x0: Vector4::new(0.1, 0.02, 1.02, 0.0),
+        p0: Matrix4::from_diagonal(&Vector4::new(4e-3, 1e-3, 1e-3, 1e-4)),
+        r: Matrix3::from_diagonal(&sig.component_mul(&sig)),
+    }
+}
+
+fn step<F: Filter<4, 1>>(f: &mut F, tr: &Track, k: &mut usize) {
+    if *k == STEPS {
+        *k = 0;
+        f.reset(0.0, tr.x0, tr.p0).expect("valid initial estimate");
+    }
+    let t = (*k + 1) as f64 * DT;
+    // A failed step is impossible on this well-conditioned track; ignore the status in timing.
+    let _ = f.predict(t, &tr.u[*k]);
+    let _ = f.update(&PlanarTensionReel, &tr.u[*k], &tr.y[*k], &tr.r);
+    *k += 1;
+}
+
+/// The estimator figures (≈ 1 s each).
+///
+/// # Panics
+/// Never on the built-in, validated setup (the constructors' `expect`s cannot fail).
+pub fn figures() -> Vec<Figure> {
+    let tr = track(1);
+    let process = planar_process(1e-6, 1e-6).expect("valid noise");
+    let mut out = Vec::new();
+
+    let mut ckf = Ckf::new(process.clone(), 0.0, tr.x0, tr.p0).expect("valid");
+    let mut k = 0usize;
+    out.push(time_per_call("estimate.ckf_step_tether", Unit::Us, BUDGET_S, || {
+        if k == STEPS {
+            k = 0;
+            ckf.reset(0.0, tr.x0, tr.p0).expect("valid initial estimate");
+        }
+        let t = (k + 1) as f64 * DT;
+        let _ = ckf.step_seed(t, &tr.u[k], &PlanarTensionReel, &tr.y[k], &tr.r);
+        k += 1;
+    }));
+
+    let mut sr = SrCkf::new(process.clone(), 0.0, tr.x0, tr.p0).expect("valid");
+    let mut k = 0usize;
+    out.push(time_per_call("estimate.srckf_step_tether", Unit::Us, BUDGET_S, || step(&mut sr, &tr, &mut k)));
+
+    let mut ukf = Ukf::new(process.clone(), UkfSettings::default(), 0.0, tr.x0, tr.p0).expect("valid");
+    let mut k = 0usize;
+    out.push(time_per_call("estimate.ukf_step_tether", Unit::Us, BUDGET_S, || step(&mut ukf, &tr, &mut k)));
+
+    let mut ekf = Ekf::new(process, 0.0, tr.x0, tr.p0).expect("valid");
+    let mut k = 0usize;
+    out.push(time_per_call("estimate.ekf_step_tether", Unit::Us, BUDGET_S, || step(&mut ekf, &tr, &mut k)));
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// One pass of each filter over the track (for tests: the bench setup is a working filter).
+    fn final_errors() -> [nalgebra::SVector<f64, 4>; 2] {
+        let tr = track(1);
+        let process = planar_process(1e-6, 1e-6).expect("valid noise");
+        let mut ckf = Ckf::new(process.clone(), 0.0, tr.x0, tr.p0).expect("valid");
+        let mut sr = SrCkf::new(process, 0.0, tr.x0, tr.p0).expect("valid");
+        let mut k = 0;
+        for i in 0..STEPS {
+            let t = (i + 1) as f64 * DT;
+            ckf.step_seed(t, &tr.u[i], &PlanarTensionReel, &tr.y[i], &tr.r).expect("step");
+            step(&mut sr, &tr, &mut k);
+        }
+        [ckf.mean(), sr.mean()]
+    }
+
+    #[test]
+    fn bench_filters_track_the_truth() {
+        // Re-simulate the truth's final state and compare.
+        let mut x = Vector4::new(0.15, 0.0, 1.0, 0.0);
+        for k in 0..STEPS {
+            let uk = Vector1::new(3.0 + 0.05 * (0.01 * k as f64).sin());
+            x = gnc::linear::rk4_model_step(&ClassicTether, k as f64 * DT, &x, &uk, DT);
+        }
+        for m in final_errors() {
+            let e = m - x;
+            assert!(e[0].abs() < 0.01 && e[2].abs() < 0.01 && e[3].abs() < 0.005, "{e}");
+        }
+    }
+}

@@ -81,7 +81,10 @@ fn integration_matrix_is_not_the_inverse_of_d() {
     let dsub = DMatrix::from_fn(n, n, |r, c| d[(r + 1, c + 1)]);
     let inv = dsub.try_inverse().unwrap();
     let im = lgl.int_matrix();
-    let diff = (0..n).flat_map(|r| (0..n).map(move |c| (r, c))).map(|(r, c)| (inv[(r, c)] - im[(r, c + 1)]).abs()).fold(0.0, f64::max);
+    let diff = (0..n)
+        .flat_map(|r| (0..n).map(move |c| (r, c)))
+        .map(|(r, c)| (inv[(r, c)] - im[(r, c + 1)]).abs())
+        .fold(0.0, f64::max);
     assert!(diff > 1e-6, "expected distinct schemes, max diff {diff}");
 }
 
@@ -125,7 +128,12 @@ fn nodes_and_weights_match_golub_welsch_to_1e14() {
         let (x, w) = golub_welsch_lobatto(n);
         for k in 0..=n {
             assert!((lgl.nodes()[k] - x[k]).abs() < 1e-14, "N={n} node {k}: {} vs {}", lgl.nodes()[k], x[k]);
-            assert!((lgl.weights()[k] - w[k]).abs() < 1e-14, "N={n} weight {k}: {} vs {}", lgl.weights()[k], w[k]);
+            assert!(
+                (lgl.weights()[k] - w[k]).abs() < 1e-14,
+                "N={n} weight {k}: {} vs {}",
+                lgl.weights()[k],
+                w[k]
+            );
         }
         // Interior nodes are zeros of P_N'.
         for &t in &lgl.nodes()[1..n] {

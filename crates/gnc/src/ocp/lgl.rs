@@ -237,7 +237,7 @@ fn lgl_nodes(n: usize) -> Vec<f64> {
         x[k] = -a;
         x[n - k] = a;
     }
-    if n % 2 == 0 {
+    if n.is_multiple_of(2) {
         x[n / 2] = 0.0;
     }
     x

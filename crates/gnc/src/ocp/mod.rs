@@ -21,7 +21,7 @@
 //!
 //! A sequential quadratic programming method on the transcribed NLP: exact Jacobians and
 //! Lagrangian Hessians (dual numbers), the dynamics' linearisation eliminated in each QP
-//! (states x_1..x_N expressed through x₀ and the controls: a condensed QP), QP subproblems solved
+//! through an orthonormal null-space basis (a condensed, well-scaled QP), QP subproblems solved
 //! by clarabel in an elastic form (ℓ1-penalised slacks on every other constraint, so every QP is
 //! feasible and an infeasible problem is detected), an ℓ1 merit function with backtracking and
 //! a second-order correction of the dynamics, Hessian regularisation to positive definiteness,

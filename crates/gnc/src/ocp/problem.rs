@@ -82,7 +82,6 @@ where
 {
     /// Start building a problem from its dynamics and cost; every other field has the default
     /// documented on [`Ocp`].
-    #[must_use]
     pub fn builder(model: M, cost: C) -> OcpBuilder<M, C, NoPath, NX, NU, 0> {
         let inf = SVector::<f64, NX>::repeat(f64::INFINITY);
         let uinf = SVector::<f64, NU>::repeat(f64::INFINITY);

@@ -11,23 +11,30 @@
 //!
 //! # One iteration
 //!
-//! 1. Linearise; with J_y = ∂c/∂y factorised, the QP step satisfies c + J_y dy + J_w dw = 0
-//!    exactly by dy = a + S dw, a = −J_y⁻¹c, S = −J_y⁻¹J_w (condensing).
-//! 2. Reduced Hessian H_r = Zᵀ∇²ℒ Z (Z = [S; I]) of the exact Lagrangian
-//!    ℒ = f + λᵀc + μᵀg (dual numbers, element blocks), regularised by δI until a Cholesky
-//!    factorisation succeeds (so the QP is strictly convex).
-//! 3. Elastic QP (clarabel): min ½dᵀH_r d + g_rᵀd + ρ_e Σ(p+n) s.t. g_L ≤ g + G(a; 0) + G Z d + p − n ≤ g_U,
-//!    w_L ≤ w + d ≤ w_U, p, n ≥ 0. Always feasible; slacks that stay positive at the elastic
-//!    penalty ρ_e flag an infeasible linearisation.
+//! 1. Linearise; with J_y = ∂c/∂y factorised, the steps satisfying c + J_y dy + J_w dw = 0 are
+//!    dz = zp + Q d: Q an orthonormal basis (thin QR of [S; I], S = −J_y⁻¹J_w restricted to the
+//!    free components of w) of the null space of the linearised dynamics, zp the minimum-norm
+//!    particular solution. Orthonormalising matters: for unstable dynamics S grows like the
+//!    state-transition matrix and the plain reduced QP would be hopelessly ill-conditioned.
+//! 2. Reduced Hessian H_r = Qᵀ∇²ℒ Q of the Lagrangian ℒ = f + λᵀc + μᵀg (dual numbers, element
+//!    blocks): the objective's Hessian alone until the iterate is nearly feasible after a full
+//!    step, then the exact one (the multipliers of a far-off iterate of an unstable problem can
+//!    be huge); plus δI until a Cholesky factorisation succeeds (convexity for clarabel) and an
+//!    adaptive proximal term that grows when the line search cuts the step.
+//! 3. Elastic QP (clarabel): min ½dᵀH_r d + g_rᵀd + ρ_e Σ(p+n) s.t.
+//!    g_L ≤ g + G zp + G Q d + p − n ≤ g_U, w_L ≤ w + zp_w + Q_w d ≤ w_U, p, n ≥ 0. Always
+//!    feasible; slacks that stay positive at the elastic penalty ρ_e flag an infeasible
+//!    linearisation.
 //! 4. Multipliers: μ, ν from the QP, λ = −J_y⁻ᵀ(∇_y f + (∇²ℒ dz)_y + G_yᵀμ).
-//! 5. ℓ1 merit φ = f + ρ(‖c‖₁ + Σ violations of g), ρ ≥ 1.5‖(λ, μ)‖∞; Armijo backtracking,
-//!    with a second-order correction y ← y − J_y⁻¹c(y + dy, w + dw) of the full step.
+//! 5. ℓ1 merit φ = f + ρ(‖c‖₁ + Σ violations of g), ρ ≥ 1.5‖(λ, μ)‖∞ (and allowed back down
+//!    when ten times too large); Armijo backtracking; on a rejected full step a second-order
+//!    correction (the QP again with the constraint offsets c(z+dz) − J dz, g(z+dz) − G dz).
 //!
 //! # Termination (defaults in [`SqpSettings`])
 //!
 //! Converged when, at the current iterate with the QP's multipliers: the primal residual
 //! max(‖c‖∞, max violation of g and of the bounds) ≤ `tol_primal`; the dual residual
-//! ‖∇_w f + Sᵀ∇_y f + G_rᵀμ + ν‖∞ ≤ `tol_dual`·max(1, ‖∇f‖∞) (the y-part is zero by the choice of λ);
+//! ‖Qᵀ(∇f + Gᵀμ + Eᵀν)‖∞ ≤ `tol_dual`·max(1, ‖∇f‖∞) (the reduced gradient; the c-part vanishes on Q);
 //! and complementarity max |multiplier × distance to its bound| ≤ `tol_compl`·max(1, |f|).
 //! Infeasible when the linearised violation cannot be reduced (stationary point of the ℓ1
 //! infeasibility) on two consecutive iterations while the violation exceeds `tol_primal`.
@@ -124,6 +131,16 @@ pub struct SqpSettings {
     pub qp_max_iter: u32,
     /// Let clarabel equilibrate the QP (scaling computed on the first QP, default true).
     pub qp_equilibrate: bool,
+    /// Use first-order (least-squares) multiplier estimates λ = −J_y⁻ᵀ(∇_y f + G_yᵀμ) at
+    /// each iterate for the Hessian instead of the previous QP's multipliers (the QP multipliers of a long step on unstable dynamics can be orders of magnitude off
+    /// and make the Hessian needlessly indefinite; both agree at a KKT point). Default false.
+    pub least_squares_multipliers: bool,
+    /// Start with the Hessian of the objective alone (no constraint curvature) and switch to
+    /// the exact Lagrangian Hessian once the primal residual is below
+    /// [`exact_hessian_primal`](Self::exact_hessian_primal) after a full step (default true).
+    pub objective_hessian_start: bool,
+    /// Primal residual below which the exact Hessian is used (default 1e-3).
+    pub exact_hessian_primal: f64,
 }
 
 impl Default for SqpSettings {
@@ -142,6 +159,9 @@ impl Default for SqpSettings {
             qp_tol: 1e-10,
             qp_max_iter: 100,
             qp_equilibrate: true,
+            least_squares_multipliers: false,
+            objective_hessian_start: true,
+            exact_hessian_primal: 1e-3,
         }
     }
 }
@@ -260,7 +280,6 @@ impl SqpReport {
 /// Row kinds of the elastic QP (for the multiplier bookkeeping).
 #[derive(Clone, Copy, Debug)]
 enum Row {
-    WFix(usize),
     WUp(usize),
     WLo(usize),
     GEq(usize),
@@ -277,6 +296,8 @@ pub struct SqpSolver {
     ny: usize,
     nw: usize,
     ng: usize,
+    nf: usize,
+    free: Vec<usize>,
     /// Dependent variables.
     pub y: Vec<f64>,
     /// Independent variables.
@@ -303,12 +324,20 @@ pub struct SqpSolver {
     hr: DMatrix<f64>,
     gr: DVector<f64>,
     gred: DMatrix<f64>,
+    zfull: DMatrix<f64>,
+    qbasis: DMatrix<f64>,
+    vtmp: DVector<f64>,
+    rtmp: DVector<f64>,
     g0: DVector<f64>,
+    zp: DVector<f64>,
     blocks_idx: Vec<Vec<usize>>,
     blocks: Vec<DMatrix<f64>>,
     zb: Vec<DMatrix<f64>>,
     hz: Vec<f64>,
     dz: Vec<f64>,
+    zero_lambda: Vec<f64>,
+    zero_mu: Vec<f64>,
+    dz_main: Vec<f64>,
     lam_rhs: DVector<f64>,
     yt: Vec<f64>,
     wt: Vec<f64>,
@@ -357,16 +386,15 @@ impl SqpSolver {
         let mut ghi = vec![0.0; ng];
         nlp.w_bounds(&mut wlo, &mut whi);
         nlp.g_bounds(&mut glo, &mut ghi);
+        // Free independent variables (fixed ones, lo = hi, stay at their value: they do not
+        // enter the null-space basis, so their curvature never needs regularising).
+        let free: Vec<usize> = (0..nw).filter(|&i| wlo[i] < whi[i]).collect();
+        let nf = free.len();
         let blocks_idx = nlp.hess_blocks();
         let blocks = blocks_idx.iter().map(|b| DMatrix::zeros(b.len(), b.len())).collect();
-        let zb = blocks_idx.iter().map(|b| DMatrix::zeros(b.len(), nw)).collect();
+        let zb = blocks_idx.iter().map(|b| DMatrix::zeros(b.len(), nf)).collect();
         // Elastic QP rows: zero cone first, then nonnegative cone.
         let mut rows = Vec::new();
-        for i in 0..nw {
-            if wlo[i] == whi[i] {
-                rows.push(Row::WFix(i));
-            }
-        }
         for r in 0..ng {
             if glo[r] == ghi[r] {
                 rows.push(Row::GEq(r));
@@ -397,17 +425,19 @@ impl SqpSolver {
             rows.push(Row::SlackP(r));
             rows.push(Row::SlackN(r));
         }
-        let nq = nw + 2 * ng;
+        let nq = nf + 2 * ng;
         let m = rows.len();
         // Structural pattern of A in CSC order.
         let mut a_pattern = Vec::new();
         for col in 0..nq {
             for (ri, row) in rows.iter().enumerate() {
                 let nz = match *row {
-                    Row::WFix(i) | Row::WUp(i) | Row::WLo(i) => col == i,
-                    Row::GEq(r) | Row::GUp(r) | Row::GLo(r) => col < nw || col == nw + r || col == nw + ng + r,
-                    Row::SlackP(r) => col == nw + r,
-                    Row::SlackN(r) => col == nw + ng + r,
+                    Row::WUp(_) | Row::WLo(_) => col < nf,
+                    Row::GEq(r) | Row::GUp(r) | Row::GLo(r) => {
+                        col < nf || col == nf + r || col == nf + ng + r
+                    }
+                    Row::SlackP(r) => col == nf + r,
+                    Row::SlackN(r) => col == nf + ng + r,
                 };
                 if nz {
                     a_pattern.push((ri, col));
@@ -419,6 +449,8 @@ impl SqpSolver {
             ny,
             nw,
             ng,
+            nf,
+            free,
             y: vec![0.0; ny],
             w: vec![0.0; nw],
             lambda: vec![0.0; ny],
@@ -436,15 +468,23 @@ impl SqpSolver {
             jw: DMatrix::zeros(ny, nw),
             gjac: DMatrix::zeros(ng, ny + nw),
             rhs: DMatrix::zeros(ny, nw + 1),
-            hr: DMatrix::zeros(nw, nw),
-            gr: DVector::zeros(nw),
-            gred: DMatrix::zeros(ng, nw),
+            hr: DMatrix::zeros(nf, nf),
+            gr: DVector::zeros(nf),
+            gred: DMatrix::zeros(ng, nf),
+            zfull: DMatrix::zeros(ny + nw, nf),
+            qbasis: DMatrix::zeros(ny + nw, nf),
+            vtmp: DVector::zeros(ny + nw),
+            rtmp: DVector::zeros(nf),
             g0: DVector::zeros(ng),
+            zp: DVector::zeros(ny + nw),
             blocks_idx,
             blocks,
             zb,
             hz: vec![0.0; ny + nw],
             dz: vec![0.0; ny + nw],
+            zero_lambda: vec![0.0; ny],
+            zero_mu: vec![0.0; ng],
+            dz_main: vec![0.0; ny + nw],
             lam_rhs: DVector::zeros(ny),
             yt: vec![0.0; ny],
             wt: vec![0.0; nw],
@@ -456,7 +496,7 @@ impl SqpSolver {
             aq: DMatrix::zeros(m, nq),
             a_pattern,
             a_vals: Vec::new(),
-            p_vals: vec![0.0; nw * (nw + 1) / 2],
+            p_vals: vec![0.0; nf * (nf + 1) / 2],
             q_vals: vec![0.0; nq],
             b_vals: vec![0.0; m],
             qp: None,
@@ -478,13 +518,39 @@ impl SqpSolver {
     }
 
     /// Re-read the bounds on w and g from `nlp` (after changing e.g. the initial state).
-    pub fn refresh_bounds<N: CondensedNlp + ?Sized>(&mut self, nlp: &N) {
-        nlp.w_bounds(&mut self.wlo, &mut self.whi);
-        nlp.g_bounds(&mut self.glo, &mut self.ghi);
+    ///
+    /// # Errors
+    /// [`OcpError::Dimension`] when the set of fixed components of w changes (build a new
+    /// solver for a problem with a different structure).
+    pub fn refresh_bounds<N: CondensedNlp + ?Sized>(&mut self, nlp: &N) -> Result<(), OcpError> {
+        let (mut wlo, mut whi) = (self.wlo.clone(), self.whi.clone());
+        let (mut glo, mut ghi) = (self.glo.clone(), self.ghi.clone());
+        nlp.w_bounds(&mut wlo, &mut whi);
+        nlp.g_bounds(&mut glo, &mut ghi);
+        let free: Vec<usize> = (0..self.nw).filter(|&i| wlo[i] < whi[i]).collect();
+        let same_kind = |lo: &[f64], hi: &[f64], lo0: &[f64], hi0: &[f64]| {
+            (0..lo.len()).all(|i| {
+                (lo[i] == hi[i]) == (lo0[i] == hi0[i])
+                    && lo[i].is_finite() == lo0[i].is_finite()
+                    && hi[i].is_finite() == hi0[i].is_finite()
+            })
+        };
+        if free != self.free
+            || !same_kind(&wlo, &whi, &self.wlo, &self.whi)
+            || !same_kind(&glo, &ghi, &self.glo, &self.ghi)
+        {
+            return Err(OcpError::Dimension { what: "bound structure", expected: self.nf, got: free.len() });
+        }
+        self.wlo = wlo;
+        self.whi = whi;
+        self.glo = glo;
+        self.ghi = ghi;
+        Ok(())
     }
 
     fn check_dims<N: CondensedNlp + ?Sized>(&self, nlp: &N) -> Result<(), OcpError> {
-        for (what, e, g) in [("ny", self.ny, nlp.ny()), ("nw", self.nw, nlp.nw()), ("ng", self.ng, nlp.ng())] {
+        for (what, e, g) in [("ny", self.ny, nlp.ny()), ("nw", self.nw, nlp.nw()), ("ng", self.ng, nlp.ng())]
+        {
             if e != g {
                 return Err(OcpError::Dimension { what, expected: e, got: g });
             }
@@ -508,7 +574,7 @@ impl SqpSolver {
         if self.y.iter().chain(&self.w).any(|v| !v.is_finite()) {
             return Err(OcpError::NonFinite { what: "initial guess" });
         }
-        let (ny, nw, ng) = (self.ny, self.nw, self.ng);
+        let (ny, nw, ng, nf) = (self.ny, self.nw, self.ng, self.nf);
         for i in 0..nw {
             self.w[i] = self.w[i].clamp(self.wlo[i], self.whi[i]);
         }
@@ -517,6 +583,12 @@ impl SqpSolver {
         let mut rho = self.settings.merit_penalty;
         let mut f = nlp.eval(&self.y, &self.w, &mut self.c, &mut self.g)?;
         let mut stall = 0usize;
+        // Adaptive proximal weight (relative to the reduced Hessian's diagonal scale): grows
+        // when the line search cuts the step, shrinks when full steps are accepted.
+        let mut prox = 0.0f64;
+        let mut exact_phase = !self.settings.objective_hessian_start;
+        let mut last_primal = f64::INFINITY;
+        let mut last_full = false;
         let mut qp_total = 0u32;
         let mut report = SqpReport {
             status: Status::MaxIterations,
@@ -546,48 +618,55 @@ impl SqpSolver {
                 report.status = Status::NumericalError;
                 break;
             }
-            // Reduced constraint Jacobian G_r = G_w + G_y S and offset g0 = g + G_y a.
-            for r in 0..ng {
-                let mut s0 = self.g[r];
-                for k in 0..ny {
-                    s0 += self.gjac[(r, k)] * self.rhs[(k, 0)];
-                }
-                self.g0[r] = s0;
-                for j in 0..nw {
-                    let mut s = self.gjac[(r, ny + j)];
-                    for k in 0..ny {
-                        let gk = self.gjac[(r, k)];
-                        if gk != 0.0 {
-                            s += gk * self.rhs[(k, j + 1)];
-                        }
-                    }
-                    self.gred[(r, j)] = s;
+            // Orthonormal basis Q of the null space of J = [J_y J_w]: thin QR of Z = [S; I].
+            // (Z itself is badly conditioned for unstable dynamics: S grows like the state
+            // transition matrix; Q keeps the reduced QP well scaled.)
+            for v in 0..ny {
+                for (jf, &j) in self.free.iter().enumerate() {
+                    self.zfull[(v, jf)] = self.rhs[(v, j + 1)];
                 }
             }
+            for i in 0..nw {
+                for (jf, &j) in self.free.iter().enumerate() {
+                    self.zfull[(ny + i, jf)] = if i == j { 1.0 } else { 0.0 };
+                }
+            }
+            self.qbasis = self.zfull.clone().qr().q();
+            if !self.qbasis.iter().all(|v| v.is_finite()) {
+                report.status = Status::NumericalError;
+                break;
+            }
+            // Minimum-norm particular solution zp of J dz = −c and the offsets g0 = g + G zp.
+            for v in 0..ny {
+                self.corr[(v, 0)] = -self.rhs[(v, 0)];
+            }
+            self.offsets_from_corr();
+            self.g0.copy_from_slice(&self.g);
+            self.g0.gemv(1.0, &self.gjac, &self.zp, 1.0);
+            self.gred.gemm(1.0, &self.gjac, &self.qbasis, 0.0);
             // First-iteration multiplier estimate from y-stationarity.
-            if !self.have_duals {
+            if !self.have_duals || self.settings.least_squares_multipliers {
                 self.estimate_lambda(nlp, false);
                 self.have_duals = true;
             }
             // 2. Exact Lagrangian Hessian blocks and the reduced Hessian.
-            nlp.hess_values(&self.y, &self.w, &self.lambda, &self.mu, &mut self.blocks)?;
+            // Far from a solution the multipliers of an unstable problem can be huge and make
+            // the exact Hessian strongly indefinite: use the objective's Hessian alone
+            // (Gauss–Newton for least-squares costs) until the iterate is nearly feasible and
+            // the steps are full, then the exact Lagrangian Hessian (quadratic convergence).
+            if !exact_phase && last_primal <= self.settings.exact_hessian_primal && last_full {
+                exact_phase = true;
+            }
+            if exact_phase {
+                nlp.hess_values(&self.y, &self.w, &self.lambda, &self.mu, &mut self.blocks)?;
+            } else {
+                self.zero_lambda.iter_mut().for_each(|v| *v = 0.0);
+                self.zero_mu.iter_mut().for_each(|v| *v = 0.0);
+                nlp.hess_values(&self.y, &self.w, &self.zero_lambda, &self.zero_mu, &mut self.blocks)?;
+            }
             self.reduce_hessian();
-            // Linear term gr = ∇_w f + Sᵀ(∇_y f + (H za)_y) + (H za)_w, za = (a, 0).
-            for v in 0..ny {
-                self.dz[v] = self.rhs[(v, 0)];
-            }
-            for v in ny..ny + nw {
-                self.dz[v] = 0.0;
-            }
-            self.hess_times_dz();
-            for j in 0..nw {
-                let mut s = self.grad[ny + j] + self.hz[ny + j];
-                for k in 0..ny {
-                    s += self.rhs[(k, j + 1)] * (self.grad[k] + self.hz[k]);
-                }
-                self.gr[j] = s;
-            }
-            let Some(delta) = self.regularize() else {
+            self.linear_term();
+            let Some(delta) = self.regularize(prox) else {
                 report.status = Status::NumericalError;
                 break;
             };
@@ -602,15 +681,15 @@ impl SqpSolver {
             qp_total += qp_iters;
             let sol = &self.qp.as_ref().expect("QP solver exists after solve_qp").solution;
             // Step in w and the slacks' linearised violation.
-            let d: Vec<f64> = sol.x[..nw].to_vec();
-            let v_lin: f64 = sol.x[nw..].iter().map(|v| v.max(0.0)).sum();
+            let d: Vec<f64> = sol.x[..nf].to_vec();
+            let v_lin: f64 = sol.x[nf..].iter().map(|v| v.max(0.0)).sum();
             // Multipliers μ, ν from the QP duals.
             self.mu.iter_mut().for_each(|v| *v = 0.0);
             self.nu.iter_mut().for_each(|v| *v = 0.0);
             for (ri, row) in self.rows.iter().enumerate() {
                 let z = sol.z[ri];
                 match *row {
-                    Row::WFix(i) | Row::WUp(i) => self.nu[i] += z,
+                    Row::WUp(i) => self.nu[i] += z,
                     Row::WLo(i) => self.nu[i] -= z,
                     Row::GEq(r) | Row::GUp(r) => self.mu[r] += z,
                     Row::GLo(r) => self.mu[r] -= z,
@@ -618,22 +697,29 @@ impl SqpSolver {
                 }
             }
             // Residuals at the current iterate.
-            let (vc1, mc) = (self.c.iter().map(|v| v.abs()).sum::<f64>(), self.c.iter().fold(0.0f64, |m, v| m.max(v.abs())));
+            let (vc1, mc) = (
+                self.c.iter().map(|v| v.abs()).sum::<f64>(),
+                self.c.iter().fold(0.0f64, |m, v| m.max(v.abs())),
+            );
             let (vg1, mg) = l1_violation(&self.g, &self.glo, &self.ghi);
             let (_, mw) = l1_violation(&self.w, &self.wlo, &self.whi);
             let primal = mc.max(mg).max(mw);
             let gscale = self.grad.iter().fold(1.0f64, |m, v| m.max(v.abs()));
-            let mut dual = 0.0f64;
-            for j in 0..nw {
-                let mut s = self.grad[ny + j] + self.nu[j];
-                for k in 0..ny {
-                    s += self.rhs[(k, j + 1)] * self.grad[k];
-                }
-                for r in 0..ng {
-                    s += self.gred[(r, j)] * self.mu[r];
-                }
-                dual = dual.max(s.abs());
+            for v in 0..ny + nw {
+                self.vtmp[v] = self.grad[v];
             }
+            for r in 0..ng {
+                if self.mu[r] != 0.0 {
+                    for v in 0..ny + nw {
+                        self.vtmp[v] += self.gjac[(r, v)] * self.mu[r];
+                    }
+                }
+            }
+            for j in 0..nw {
+                self.vtmp[ny + j] += self.nu[j];
+            }
+            self.rtmp.gemv_tr(1.0, &self.qbasis, &self.vtmp, 0.0);
+            let mut dual = self.rtmp.amax();
             dual /= gscale;
             let mut compl = 0.0f64;
             for r in 0..ng {
@@ -683,7 +769,8 @@ impl SqpSolver {
             }
             // Infeasibility: the linearised violation cannot be reduced.
             let v0 = vc1 + vg1;
-            if primal > self.settings.tol_primal && v_lin > 0.5 * self.settings.tol_primal * (ng.max(1) as f64)
+            if primal > self.settings.tol_primal
+                && v_lin > 0.5 * self.settings.tol_primal * (ng.max(1) as f64)
                 && v0 - v_lin <= 1e-6 * v0.max(1e-12)
             {
                 stall += 1;
@@ -695,15 +782,14 @@ impl SqpSolver {
             } else {
                 stall = 0;
             }
-            // 4. Full step dz = (a + S d, d) and the dynamics multipliers.
-            for v in 0..ny {
-                let mut s = self.rhs[(v, 0)];
-                for j in 0..nw {
-                    s += self.rhs[(v, j + 1)] * d[j];
+            // 4. Full step dz = zp + Q d and the dynamics multipliers.
+            for v in 0..ny + nw {
+                let mut s = self.zp[v];
+                for j in 0..nf {
+                    s += self.qbasis[(v, j)] * d[j];
                 }
                 self.dz[v] = s;
             }
-            self.dz[ny..].copy_from_slice(&d);
             self.hess_times_dz();
             for k in 0..ny {
                 let mut s = self.grad[k] + self.hz[k];
@@ -718,6 +804,9 @@ impl SqpSolver {
             let mult = lam_new.iter().chain(&self.mu).fold(0.0f64, |m, v| m.max(v.abs()));
             if rho < 1.5 * mult {
                 rho = (1.5 * mult).max(2.0 * rho);
+            } else if rho > 10.0 * (1.5 * mult).max(self.settings.merit_penalty) {
+                // Let a penalty inflated by transient multipliers come back down.
+                rho = (rho / 10.0).max(1.5 * mult).max(self.settings.merit_penalty);
             }
             st.penalty = rho;
             let phi0 = f + rho * v0;
@@ -746,21 +835,12 @@ impl SqpSolver {
                         f = ft;
                         accepted = true;
                     } else if alpha == 1.0 && self.settings.second_order_correction {
-                        // Second-order correction of the dynamics with the current factorisation.
-                        for v in 0..ny {
-                            self.corr[(v, 0)] = self.ct[v];
-                        }
-                        nlp.solve_jy(&mut self.corr);
-                        for v in 0..ny {
-                            self.yt[v] -= self.corr[(v, 0)];
-                        }
-                        if let Ok(fs) = nlp.eval(&self.yt, &self.wt, &mut self.ct, &mut self.gt) {
-                            let phis = self.merit(fs, &self.ct, &self.gt, rho);
-                            if phis <= phi0 + self.settings.armijo * dphi {
-                                f = fs;
-                                accepted = true;
-                                st.soc = true;
-                            }
+                        // Second-order correction: the QP again with the constraints' offsets
+                        // c(z+dz) − J dz = c(z+dz) + c(z) and g(z+dz) − G dz.
+                        if let Some(fs) = self.second_order_correction(nlp, rho, phi0, dphi)? {
+                            f = fs;
+                            accepted = true;
+                            st.soc = true;
                         }
                     }
                 }
@@ -770,6 +850,13 @@ impl SqpSolver {
                 alpha *= 0.5;
             }
             st.alpha = if accepted { alpha } else { 0.0 };
+            last_full = accepted && alpha == 1.0;
+            last_primal = primal;
+            if accepted && alpha == 1.0 {
+                prox = if prox < 1e-10 { 0.0 } else { prox * 0.1 };
+            } else if !accepted || alpha < 0.5 {
+                prox = (prox * 10.0).max(1e-6);
+            }
             self.stats.push(st);
             if !accepted {
                 report.status = Status::NumericalError;
@@ -783,6 +870,88 @@ impl SqpSolver {
             report.cost = f;
         }
         Ok(report)
+    }
+
+    /// From `corr` = J_y⁻¹·(residual) (overwritten by the solve), the minimum-norm particular
+    /// solution zp = za − Q Qᵀ za with za = (−corr, 0).
+    fn offsets_from_corr(&mut self) {
+        let (ny, nw) = (self.ny, self.nw);
+        for v in 0..ny + nw {
+            self.zp[v] = if v < ny { -self.corr[(v, 0)] } else { 0.0 };
+        }
+        self.rtmp.gemv_tr(1.0, &self.qbasis, &self.zp, 0.0);
+        self.zp.gemv(-1.0, &self.qbasis, &self.rtmp, 1.0);
+    }
+
+    /// gr = Qᵀ(∇f + H zp) (overwrites `dz` and `hz`).
+    fn linear_term(&mut self) {
+        self.dz.copy_from_slice(self.zp.as_slice());
+        self.hess_times_dz();
+        for v in 0..self.ny + self.nw {
+            self.vtmp[v] = self.grad[v] + self.hz[v];
+        }
+        self.gr.gemv_tr(1.0, &self.qbasis, &self.vtmp, 0.0);
+    }
+
+    /// Try the second-order-corrected full step; on success the trial point (yt, wt, ct, gt)
+    /// holds it and its objective is returned. Restores `dz` either way.
+    fn second_order_correction<N: CondensedNlp + ?Sized>(
+        &mut self,
+        nlp: &mut N,
+        rho: f64,
+        phi0: f64,
+        dphi: f64,
+    ) -> Result<Option<f64>, OcpError> {
+        let (ny, nw, nf) = (self.ny, self.nw, self.nf);
+        self.dz_main.copy_from_slice(&self.dz);
+        for v in 0..ny {
+            self.corr[(v, 0)] = self.ct[v] + self.c[v];
+        }
+        nlp.solve_jy(&mut self.corr);
+        let zp_main = self.zp.clone();
+        let g0_main = self.g0.clone();
+        let gr_main = self.gr.clone();
+        self.offsets_from_corr();
+        // g offset: g(z+dz) − G dz + G zp_soc.
+        for r in 0..self.ng {
+            let mut s = self.gt[r];
+            for v in 0..ny + nw {
+                s += self.gjac[(r, v)] * (self.zp[v] - self.dz_main[v]);
+            }
+            self.g0[r] = s;
+        }
+        self.linear_term();
+        let mut out = None;
+        if self.solve_qp(rho)?.is_some() {
+            let d: Vec<f64> = self.qp.as_ref().expect("solved").solution.x[..nf].to_vec();
+            for v in 0..ny + nw {
+                let mut s = self.zp[v];
+                for j in 0..nf {
+                    s += self.qbasis[(v, j)] * d[j];
+                }
+                self.dz[v] = s;
+            }
+            for v in 0..ny {
+                self.yt[v] = self.y[v] + self.dz[v];
+            }
+            for j in 0..nw {
+                self.wt[j] = (self.w[j] + self.dz[ny + j]).clamp(self.wlo[j], self.whi[j]);
+            }
+            match nlp.eval(&self.yt, &self.wt, &mut self.ct, &mut self.gt) {
+                Ok(fs) => {
+                    if self.merit(fs, &self.ct, &self.gt, rho) <= phi0 + self.settings.armijo * dphi {
+                        out = Some(fs);
+                    }
+                }
+                Err(OcpError::NonFinite { .. }) => {}
+                Err(e) => return Err(e),
+            }
+        }
+        self.zp = zp_main;
+        self.g0 = g0_main;
+        self.gr = gr_main;
+        self.dz.copy_from_slice(&self.dz_main);
+        Ok(out)
     }
 
     /// λ = −J_y⁻ᵀ(∇_y f + G_yᵀμ) (the y-stationarity estimate; needs a current factorisation).
@@ -816,19 +985,12 @@ impl SqpSolver {
 
     /// H_r = Σ_b Z_bᵀ H_b Z_b with Z = [S; I].
     fn reduce_hessian(&mut self) {
-        let (ny, nw) = (self.ny, self.nw);
+        let nw = self.nf;
         self.hr.fill(0.0);
         for ((idx, h), zb) in self.blocks_idx.iter().zip(&self.blocks).zip(self.zb.iter_mut()) {
             for (a, &v) in idx.iter().enumerate() {
-                if v < ny {
-                    for j in 0..nw {
-                        zb[(a, j)] = self.rhs[(v, j + 1)];
-                    }
-                } else {
-                    for j in 0..nw {
-                        zb[(a, j)] = 0.0;
-                    }
-                    zb[(a, v - ny)] = 1.0;
+                for j in 0..nw {
+                    zb[(a, j)] = self.qbasis[(v, j)];
                 }
             }
             let hz = h * &*zb;
@@ -845,11 +1007,11 @@ impl SqpSolver {
     }
 
     /// Add δI to H_r until a Cholesky factorisation (of H_r + tiny·I) succeeds; returns δ.
-    fn regularize(&mut self) -> Option<f64> {
-        let nw = self.nw;
+    fn regularize(&mut self, prox: f64) -> Option<f64> {
+        let nw = self.nf;
         let scale = (0..nw).fold(1.0f64, |m, i| m.max(self.hr[(i, i)].abs()));
         let tiny = 1e-12 * scale;
-        let mut delta = 0.0;
+        let mut delta = prox * scale;
         loop {
             let mut t = self.hr.clone();
             for i in 0..nw {
@@ -858,7 +1020,7 @@ impl SqpSolver {
             if t.cholesky().is_some() {
                 break;
             }
-            delta = if delta == 0.0 { 1e-8 * scale } else { delta * 10.0 };
+            delta = if delta == 0.0 { 1e-8 * scale } else { delta * 4.0 };
             if delta > self.settings.max_regularization {
                 return None;
             }
@@ -873,7 +1035,7 @@ impl SqpSolver {
 
     /// Fill and solve the elastic QP; returns the QP iterations, or `None` when clarabel failed.
     fn solve_qp(&mut self, _rho: f64) -> Result<Option<u32>, OcpError> {
-        let (nw, ng) = (self.nw, self.ng);
+        let (ny, nw, ng) = (self.ny, self.nf, self.ng);
         let nq = nw + 2 * ng;
         let rho_e = self.settings.elastic_penalty;
         // P (upper triangle of H_r, column-major).
@@ -893,17 +1055,17 @@ impl SqpSolver {
         self.aq.fill(0.0);
         for (ri, row) in self.rows.iter().enumerate() {
             let (sign, b) = match *row {
-                Row::WFix(i) => {
-                    self.aq[(ri, i)] = 1.0;
-                    (0.0, self.wlo[i] - self.w[i])
-                }
                 Row::WUp(i) => {
-                    self.aq[(ri, i)] = 1.0;
-                    (0.0, self.whi[i] - self.w[i])
+                    for j in 0..nw {
+                        self.aq[(ri, j)] = self.qbasis[(ny + i, j)];
+                    }
+                    (0.0, self.whi[i] - self.w[i] - self.zp[ny + i])
                 }
                 Row::WLo(i) => {
-                    self.aq[(ri, i)] = -1.0;
-                    (0.0, self.w[i] - self.wlo[i])
+                    for j in 0..nw {
+                        self.aq[(ri, j)] = -self.qbasis[(ny + i, j)];
+                    }
+                    (0.0, self.w[i] + self.zp[ny + i] - self.wlo[i])
                 }
                 Row::GEq(r) => (1.0, self.glo[r] - self.g0[r]),
                 Row::GUp(r) => (1.0, self.ghi[r] - self.g0[r]),
@@ -934,11 +1096,22 @@ impl SqpSolver {
         for &(r, c) in &self.a_pattern {
             self.a_vals.push(self.aq[(r, c)]);
         }
-        if self.p_vals.iter().chain(&self.q_vals).chain(&self.a_vals).chain(&self.b_vals).any(|v| !v.is_finite())
+        if self
+            .p_vals
+            .iter()
+            .chain(&self.q_vals)
+            .chain(&self.a_vals)
+            .chain(&self.b_vals)
+            .any(|v| !v.is_finite())
         {
             return Ok(None);
         }
-        if self.qp.is_none() {
+        if let Some(qp) = self.qp.as_mut() {
+            qp.update_P(&self.p_vals).map_err(|e| OcpError::Qp(e.to_string()))?;
+            qp.update_q(&self.q_vals).map_err(|e| OcpError::Qp(e.to_string()))?;
+            qp.update_A(&self.a_vals).map_err(|e| OcpError::Qp(e.to_string()))?;
+            qp.update_b(&self.b_vals).map_err(|e| OcpError::Qp(e.to_string()))?;
+        } else {
             let mut colptr = vec![0usize; nq + 1];
             let mut rowval = Vec::with_capacity(self.p_vals.len());
             for j in 0..nq {
@@ -977,12 +1150,6 @@ impl SqpSolver {
             let s = DefaultSolver::new(&p, &self.q_vals, &a, &self.b_vals, &cones, settings)
                 .map_err(|e| OcpError::Qp(e.to_string()))?;
             self.qp = Some(s);
-        } else {
-            let qp = self.qp.as_mut().expect("checked");
-            qp.update_P(&self.p_vals).map_err(|e| OcpError::Qp(e.to_string()))?;
-            qp.update_q(&self.q_vals).map_err(|e| OcpError::Qp(e.to_string()))?;
-            qp.update_A(&self.a_vals).map_err(|e| OcpError::Qp(e.to_string()))?;
-            qp.update_b(&self.b_vals).map_err(|e| OcpError::Qp(e.to_string()))?;
         }
         let qp = self.qp.as_mut().expect("created above");
         qp.solve();

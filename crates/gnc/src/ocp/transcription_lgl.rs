@@ -14,13 +14,13 @@
 //! node blocks coupled by I (or D), the Lagrangian Hessian is block diagonal with one
 //! (NX+NU)×(NX+NU) block per node.
 
+use super::OcpError;
 use super::lgl::Lgl;
 use super::problem::{Ocp, OcpCost, PathConstraints};
 use super::sqp::{CondensedNlp, IterationStats, SqpReport, SqpSettings, SqpSolver, Status};
-use super::OcpError;
 use crate::dynamics::Dynamics;
 use crate::scalar::cst;
-use nalgebra::{DMatrix, DVector, Dyn, SMatrix, SVector, LU};
+use nalgebra::{DMatrix, DVector, Dyn, LU, SMatrix, SVector};
 use num_dual::{DualSVec64, HyperDual64};
 use std::time::Instant;
 
@@ -555,17 +555,17 @@ where
             let u = lu.u();
             let dmax = (0..ny).fold(0.0f64, |m, i| m.max(u[(i, i)].abs()));
             let dmin = (0..ny).fold(f64::INFINITY, |m, i| m.min(u[(i, i)].abs()));
-            dmin > 1e-14 * dmax
+            dmin > f64::EPSILON * 1e-3 * dmax
         };
         self.lu = Some(lu);
         Ok(ok)
     }
 
     fn solve_jy(&self, b: &mut DMatrix<f64>) {
-        if let Some(lu) = &self.lu {
-            if !lu.solve_mut(b) {
-                b.fill(f64::NAN);
-            }
+        if let Some(lu) = &self.lu
+            && !lu.solve_mut(b)
+        {
+            b.fill(f64::NAN);
         }
     }
 
@@ -639,7 +639,10 @@ where
                 for q in p..nv {
                     let mut xh = x.map(HyperDual64::from_re);
                     let mut uh = u.map(HyperDual64::from_re);
-                    let set = |xh: &mut SVector<HyperDual64, NX>, uh: &mut SVector<HyperDual64, NU>, v: usize, first: bool| {
+                    let set = |xh: &mut SVector<HyperDual64, NX>,
+                               uh: &mut SVector<HyperDual64, NU>,
+                               v: usize,
+                               first: bool| {
                         let e = if v < NX { &mut xh[v] } else { &mut uh[v - NX] };
                         if first {
                             e.eps1 = 1.0;
@@ -786,8 +789,7 @@ where
     /// Non-finite values or a state outside the bounds.
     pub fn set_initial_state(&mut self, x0: &SVector<f64, NX>) -> Result<(), OcpError> {
         self.tr.set_initial_state(x0)?;
-        self.sqp.refresh_bounds(&self.tr);
-        Ok(())
+        self.sqp.refresh_bounds(&self.tr)
     }
 
     /// Solve from the default guess: states linearly interpolated between the initial and the

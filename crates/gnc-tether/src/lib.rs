@@ -9,3 +9,5 @@ pub mod bench;
 pub mod estimation;
 pub mod params;
 pub mod rigid;
+pub mod retrieval;
+pub mod bench_ocp;

@@ -1,0 +1,217 @@
+//! The environment's Gymnasium semantics, input checking, determinism and batch stepping.
+
+use gnc_rocket::BatchEnv;
+use gnc_rocket::cases::{MAX_STEPS, benchmark_cases};
+use gnc_rocket::env::{
+    BargeMotion, Disturbances, EndReason, Env, EnvConfig, EnvError, ForcePulse, Gusts, InitialState,
+    ObservationMode, ResetOptions, RocketEnv, TimeLimit, check_determinism,
+};
+
+fn noisy_config() -> EnvConfig {
+    EnvConfig {
+        thrust_noise: 0.5,
+        min_throttle: 0.5,
+        disturbances: Disturbances {
+            gusts: Some(Gusts { sigma_n: 8.0, time_constant_s: 0.5 }),
+            barge: BargeMotion::Random { surge_m: 0.5, heave_m: 0.2, roll_m: 0.3, period_s: 6.0 },
+            pulses: vec![ForcePulse { time_s: 0.5, force_n: [300.0, 0.0], steps: 2 }],
+            ..Disturbances::default()
+        },
+        ..EnvConfig::default()
+    }
+}
+
+fn policy(k: usize) -> [f64; 3] {
+    [0.55 + 0.3 * ((k as f64) * 0.05).sin(), 0.4 * ((k as f64) * 0.11).cos(), 0.6 * ((k as f64) * 0.07).sin()]
+}
+
+fn trajectory(seed: u64) -> Vec<Vec<u64>> {
+    let mut env = TimeLimit::new(RocketEnv::new(noisy_config()).unwrap(), 300);
+    let (o, _) = env.reset(Some(seed), None).unwrap();
+    let mut out = vec![o.as_slice().iter().map(|v| v.to_bits()).collect()];
+    for k in 0..300 {
+        let s = env.step(&policy(k)).unwrap();
+        let mut row: Vec<u64> = s.obs.as_slice().iter().map(|v| v.to_bits()).collect();
+        row.push(s.reward.to_bits());
+        row.extend(s.info.state.iter().map(|v| v.to_bits()));
+        out.push(row);
+        if s.terminated || s.truncated {
+            break;
+        }
+    }
+    out
+}
+
+#[test]
+fn same_seed_gives_bit_identical_trajectories() {
+    let a = trajectory(11);
+    assert!(a.len() > 50);
+    assert_eq!(a, trajectory(11));
+    assert_ne!(a, trajectory(12), "the seed must matter with noise, gusts and a random barge");
+    let acts: Vec<[f64; 3]> = (0..200).map(policy).collect();
+    let refs: Vec<&[f64; 3]> = acts.iter().collect();
+    let first_diff = check_determinism(|| RocketEnv::new(noisy_config()).unwrap(), 5, None, &refs).unwrap();
+    assert_eq!(first_diff, None);
+}
+
+#[test]
+fn bad_actions_are_errors_and_never_reach_the_physics() {
+    let mut env = RocketEnv::new(EnvConfig::default()).unwrap();
+    env.reset(Some(1), None).unwrap();
+    env.step(&[0.5, 0.0, 0.0]).unwrap();
+    let before = env.world().vehicle_state();
+    let t_before = env.world().time_s();
+    for bad in [[f64::NAN, 0.0, 0.0], [0.5, f64::INFINITY, 0.0], [0.5, 0.0, f64::NEG_INFINITY]] {
+        let e = env.step(&bad).unwrap_err();
+        assert!(matches!(e, EnvError::NonFinite { .. }), "{e}");
+    }
+    assert_eq!(env.step_slice(&[0.5, 0.0]).unwrap_err(), EnvError::WrongLength(2));
+    assert_eq!(env.step_slice(&[0.5, 0.0, 0.0, 1.0]).unwrap_err(), EnvError::WrongLength(4));
+    assert_eq!(env.world().vehicle_state(), before);
+    assert_eq!(env.world().time_s(), t_before);
+    assert!(env.step_slice(&[0.5, 0.0, 0.0]).is_ok());
+}
+
+#[test]
+fn out_of_range_actions_are_clipped_as_documented() {
+    let run = |a: [f64; 3]| {
+        let mut env = RocketEnv::new(EnvConfig::default()).unwrap();
+        env.reset(Some(3), None).unwrap();
+        let mut last = None;
+        for _ in 0..20 {
+            last = Some(env.step(&a).unwrap());
+        }
+        last.unwrap()
+    };
+    let clipped = run([2.5, -3.0, 7.0]);
+    let edge = run([1.0, -1.0, 1.0]);
+    assert!(clipped.info.clipped && !edge.info.clipped);
+    assert_eq!(clipped.obs, edge.obs);
+    let neg = run([-1.0, 0.0, 0.0]);
+    assert_eq!(neg.info.thrust.main_n, 0.0);
+    assert_eq!(edge.info.thrust.main_n, 519.0);
+    assert_eq!(edge.info.thrust.side_n, -43.0);
+}
+
+#[test]
+fn min_throttle_maps_commands_into_the_firing_range() {
+    let mut env = RocketEnv::new(EnvConfig { min_throttle: 0.5, ..EnvConfig::default() }).unwrap();
+    env.reset(Some(3), None).unwrap();
+    assert_eq!(env.step(&[0.0, 0.0, 0.0]).unwrap().info.thrust.main_n, 0.0);
+    assert!((env.step(&[0.2, 0.0, 0.0]).unwrap().info.thrust.main_n - 0.6 * 519.0).abs() < 1e-9);
+}
+
+#[test]
+fn thesis_observation_and_free_fall_crash() {
+    let cfg = EnvConfig { observation: ObservationMode::Thesis, ..EnvConfig::default() };
+    let mut env = RocketEnv::new(cfg).unwrap();
+    let (o, info) = env.reset(Some(0), None).unwrap();
+    assert_eq!(o.as_slice().len(), 8);
+    // Case 1: centre of mass at (W/2, H): x_n = 0, z_n = (26 − 5.2)/16.5 − 0.03.
+    assert!(o.as_slice()[0].abs() < 1e-6);
+    assert!((o.as_slice()[1] - ((26.0 - 5.2) / 16.5 - 0.03)).abs() < 1e-6);
+    assert!((o.as_slice()[3] - (-15.0 * 13.0 / 60.0)).abs() < 1e-9);
+    assert_eq!(info.end, None);
+    // Engines off: the vehicle falls onto the deck and the episode ends with a hard touchdown.
+    let mut last = None;
+    for _ in 0..MAX_STEPS {
+        let s = env.step(&[0.0, 0.0, 0.0]).unwrap();
+        let done = s.terminated;
+        last = Some(s);
+        if done {
+            break;
+        }
+    }
+    let s = last.unwrap();
+    assert!(s.terminated);
+    let td = s.info.touchdown.expect("legs touched first");
+    assert!(td.vz_m_s < -15.0, "{td:?}");
+    assert_eq!(s.reward, -10.0);
+    assert!(matches!(s.info.end, Some(EndReason::BodyContact)), "{:?}", s.info.end);
+    assert!(matches!(s.info.strict_verdict, gnc_rocket::verdict::StrictVerdict::NotLanded(_)));
+    assert_eq!(env.step(&[0.0, 0.0, 0.0]).unwrap_err(), EnvError::EpisodeOver);
+}
+
+#[test]
+fn pulse_disturbance_hits_at_its_time() {
+    let opts = |f: f64| ResetOptions {
+        initial: Some(InitialState::from_fractions([0.5, 0.8, 0.0, 0.0, 0.0, 0.0])),
+        disturbances: Some(Disturbances {
+            pulses: vec![ForcePulse { time_s: 1.0, force_n: [f, 0.0], steps: 1 }],
+            ..Disturbances::default()
+        }),
+    };
+    let mut env = RocketEnv::new(EnvConfig::default()).unwrap();
+    let (_, i0) = env.reset(Some(0), Some(&opts(2000.0))).unwrap();
+    let mut vx = vec![];
+    let mut mass = vec![];
+    for _ in 0..70 {
+        let s = env.step(&[0.6, 0.0, 0.0]).unwrap();
+        vx.push(s.info.state[2]);
+        mass.push(s.info.mass_kg);
+    }
+    assert_eq!(i0.state[2], 0.0);
+    // Steps 0..59 run before t = 1 s; step 60 carries the pulse: Δv = F dt / m.
+    // The mass during step 60 (fuel has been burning since t = 0).
+    let dv = 2000.0 / 60.0 / mass[59];
+    assert!(vx[59].abs() < 1e-3 * dv, "{}", vx[59]);
+    assert!((vx[60] - vx[59] - dv).abs() / dv < 0.01, "{} vs {dv}", vx[60]);
+    // One step only: afterwards ẋ drifts only through the small attitude change the jolt
+    // gave the hinged legs (no second pulse).
+    assert!((vx[69] - vx[60]).abs() < 0.05 * dv, "{:?}", &vx[58..]);
+}
+
+#[test]
+fn time_limit_truncates_and_batch_matches_serial() {
+    let cases = benchmark_cases();
+    let opts: Vec<ResetOptions> = cases.iter().take(4).map(|c| c.reset_options()).collect();
+    let cfg = noisy_config();
+    let mut batch = BatchEnv::new(&cfg, opts.clone(), 40, 100, 2).unwrap();
+    let mut serial: Vec<TimeLimit<RocketEnv>> = opts
+        .iter()
+        .enumerate()
+        .map(|(i, o)| {
+            let mut e = TimeLimit::new(RocketEnv::new(cfg.clone()).unwrap(), 40);
+            e.reset(Some(100 + i as u64), Some(o)).unwrap();
+            e
+        })
+        .collect();
+    for k in 0..40 {
+        let acts: Vec<[f64; 3]> = (0..4).map(|i| policy(k + 7 * i)).collect();
+        let b = batch.step(&acts).unwrap();
+        for i in 0..4 {
+            let s = serial[i].step(&acts[i]).unwrap();
+            assert_eq!(b[i].obs, s.obs);
+            assert_eq!(b[i].reward.to_bits(), s.reward.to_bits());
+            assert_eq!(b[i].truncated, k == 39 && !s.terminated);
+            if s.terminated {
+                serial[i].reset(Some(100 + i as u64 + 4), Some(&opts[i])).unwrap();
+            }
+        }
+    }
+    assert!(batch.step(&[[0.0; 3]; 3]).is_err());
+    assert!(batch.step(&[[0.0, f64::NAN, 0.0]; 4]).is_err());
+}
+
+#[test]
+fn invalid_configuration_and_options_are_errors() {
+    let e = RocketEnv::new(EnvConfig { thrust_noise: 2.0, ..EnvConfig::default() }).err().unwrap();
+    assert!(e.to_string().contains("thrust_noise"), "{e}");
+    let mut cfg = EnvConfig::default();
+    cfg.world.dt_s = -1.0;
+    assert!(RocketEnv::new(cfg).err().unwrap().to_string().contains("world.dt_s"));
+    let mut env = RocketEnv::new(EnvConfig::default()).unwrap();
+    let bad = ResetOptions {
+        initial: Some(InitialState::from_fractions([0.5, f64::NAN, 0.0, 0.0, 0.0, 0.0])),
+        ..ResetOptions::default()
+    };
+    assert!(env.reset(None, Some(&bad)).is_err());
+    let bad = ResetOptions {
+        disturbances: Some(Disturbances {
+            gusts: Some(Gusts { sigma_n: 1.0, time_constant_s: 0.0 }),
+            ..Disturbances::default()
+        }),
+        ..ResetOptions::default()
+    };
+    assert!(env.reset(None, Some(&bad)).unwrap_err().to_string().contains("gusts.time_constant_s"));
+}

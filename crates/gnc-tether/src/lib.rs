@@ -7,6 +7,7 @@
 
 pub mod bench;
 pub mod estimation;
+pub mod multibody;
 pub mod params;
 pub mod rigid;
 pub mod retrieval;

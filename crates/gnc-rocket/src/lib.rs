@@ -21,6 +21,8 @@ pub mod cases;
 pub mod env;
 pub mod model;
 pub mod params;
+pub mod replay;
+pub mod scenario;
 pub mod verdict;
 pub mod world;
 

@@ -311,6 +311,7 @@ pub struct SqpSolver {
     /// Per-iteration statistics of the last solve.
     pub stats: Vec<IterationStats>,
     have_duals: bool,
+    warm: bool,
     wlo: Vec<f64>,
     whi: Vec<f64>,
     glo: Vec<f64>,
@@ -458,6 +459,7 @@ impl SqpSolver {
             nu: vec![0.0; nw],
             stats: Vec::new(),
             have_duals: false,
+            warm: false,
             wlo,
             whi,
             glo,
@@ -512,8 +514,18 @@ impl SqpSolver {
     /// μ = ν = 0).
     pub fn reset_duals(&mut self) {
         self.have_duals = false;
+        self.warm = false;
         self.mu.iter_mut().for_each(|v| *v = 0.0);
         self.nu.iter_mut().for_each(|v| *v = 0.0);
+        self.lambda.iter_mut().for_each(|v| *v = 0.0);
+    }
+
+    /// Keep μ and ν from the last solve but re-estimate λ on the next one (for a warm start
+    /// after the problem moved, e.g. a shifted horizon); the next solve counts as warm (exact
+    /// Hessian from the first iteration).
+    pub fn reset_lambda(&mut self) {
+        self.have_duals = false;
+        self.warm = true;
         self.lambda.iter_mut().for_each(|v| *v = 0.0);
     }
 
@@ -586,7 +598,8 @@ impl SqpSolver {
         // Adaptive proximal weight (relative to the reduced Hessian's diagonal scale): grows
         // when the line search cuts the step, shrinks when full steps are accepted.
         let mut prox = 0.0f64;
-        let mut exact_phase = !self.settings.objective_hessian_start;
+        // A warm start (multipliers from a previous solve) uses the exact Hessian at once.
+        let mut exact_phase = !self.settings.objective_hessian_start || self.warm;
         let mut last_primal = f64::INFINITY;
         let mut last_full = false;
         let mut qp_total = 0u32;
@@ -765,6 +778,7 @@ impl SqpSolver {
                 self.estimate_lambda(nlp, true);
                 self.stats.push(st);
                 report.status = Status::Converged;
+                self.warm = true;
                 return Ok(report);
             }
             // Infeasibility: the linearised violation cannot be reduced.

@@ -849,11 +849,7 @@ where
         self.tr.pack(&xs, &us, &mut self.sqp.y, &mut self.sqp.w);
         if !same || self.dual_horizon != Some((self.tr.ocp().t0, self.tr.ocp().tf)) {
             // Keep μ and ν, re-estimate λ on the first iteration.
-            let mu = self.sqp.mu.clone();
-            let nu = self.sqp.nu.clone();
-            self.sqp.reset_duals();
-            self.sqp.mu.copy_from_slice(&mu);
-            self.sqp.nu.copy_from_slice(&nu);
+            self.sqp.reset_lambda();
         }
         self.run()
     }

@@ -263,6 +263,14 @@ pub struct Gusts {
     pub time_constant_s: f64,
 }
 
+impl Gusts {
+    /// One exact step of the Ornstein–Uhlenbeck force over `dt_s` from `force_n`.
+    pub fn next(&self, force_n: f64, dt_s: f64, rng: &mut Rng) -> f64 {
+        let a = (-dt_s / self.time_constant_s).exp();
+        a * force_n + self.sigma_n * (1.0 - a * a).sqrt() * gnc::rng::normal(rng)
+    }
+}
+
 /// A barge keyframe: where the barge is at a time (linear interpolation between keyframes,
 /// held after the last).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -499,6 +507,8 @@ pub struct Info {
     pub mass_kg: f64,
     /// Forces produced in the step.
     pub thrust: ThrustReport,
+    /// External disturbance force applied at the centre of mass during the step, N (x, z).
+    pub disturbance_n: [f64; 2],
     /// The action was clipped.
     pub clipped: bool,
     /// First leg contact, if any yet.
@@ -689,7 +699,7 @@ impl RocketEnv {
         }
     }
 
-    fn info(&self, rel: [f64; 6], c: Contacts, thrust: ThrustReport, clipped: bool) -> Info {
+    fn info(&self, rel: [f64; 6], c: Contacts, thrust: ThrustReport, clipped: bool, dist: [f64; 2]) -> Info {
         let wp = &self.cfg.world;
         let n = thesis_observation(&rel, c.left_leg, c.right_leg, wp.width_m, wp.height_m);
         let used = self.world.initial_fuel_kg() - self.world.fuel_kg();
@@ -715,6 +725,7 @@ impl RocketEnv {
             fuel_used_kg: used,
             mass_kg: self.world.vehicle_mass().mass_kg,
             thrust,
+            disturbance_n: dist,
             clipped,
             touchdown: self.touchdown,
             end: self.end,
@@ -783,7 +794,7 @@ impl Env for RocketEnv {
         self.end = None;
         let rel = self.relative_state();
         let c = Contacts::default();
-        let info = self.info(rel, c, ThrustReport::default(), false);
+        let info = self.info(rel, c, ThrustReport::default(), false, [0.0, 0.0]);
         self.prev_shaping = shaping(&info.state_n, rel[3] > 0.0);
         self.prev_state = rel;
         let obs = self.observe(&rel, &c);
@@ -832,9 +843,7 @@ impl Env for RocketEnv {
         }
         if let Some(g) = self.dist.gusts {
             f[0] += self.gust_n;
-            let a = (-dt / g.time_constant_s).exp();
-            self.gust_n = a * self.gust_n
-                + g.sigma_n * (1.0 - a * a).sqrt() * gnc::rng::normal(&mut self.streams.gusts);
+            self.gust_n = g.next(self.gust_n, dt, &mut self.streams.gusts);
         }
         if self.dist.barge != BargeMotion::Still {
             let b = self.barge_at(t + dt);
@@ -874,7 +883,7 @@ impl Env for RocketEnv {
         } else {
             None
         };
-        let info = self.info(rel, c, thrust, clipped);
+        let info = self.info(rel, c, thrust, clipped, f);
         let sh = shaping(&n, rel[3] > 0.0);
         let end = match self.end {
             None => RewardEnd::Running,
@@ -1001,5 +1010,30 @@ impl BatchEnv {
                 });
         });
         steps.iter_mut().map(|s| s.take().unwrap_or(Err(EnvError::EpisodeOver))).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn gusts_have_the_stated_variance_and_correlation_time() {
+        let g = Gusts { sigma_n: 10.0, time_constant_s: 0.5 };
+        let dt = 1.0 / 60.0;
+        let mut rng = gnc::rng::stream(3, "test.gusts");
+        let n = 400_000;
+        let mut f = g.sigma_n * gnc::rng::normal(&mut rng);
+        let lag = 30; // = τ / dt
+        let mut xs = Vec::with_capacity(n);
+        for _ in 0..n {
+            xs.push(f);
+            f = g.next(f, dt, &mut rng);
+        }
+        let var = xs.iter().map(|x| x * x).sum::<f64>() / n as f64;
+        let cov = xs.windows(lag + 1).map(|w| w[0] * w[lag]).sum::<f64>() / (n - lag) as f64;
+        // ~400k/30 ≈ 13k correlation times: a few per cent of sampling error.
+        assert!((var.sqrt() - 10.0).abs() < 0.3, "std {}", var.sqrt());
+        assert!((cov / var - (-1.0f64).exp()).abs() < 0.03, "rho(τ) {}", cov / var);
     }
 }

@@ -215,3 +215,23 @@ fn invalid_configuration_and_options_are_errors() {
     };
     assert!(env.reset(None, Some(&bad)).unwrap_err().to_string().contains("gusts.time_constant_s"));
 }
+
+#[test]
+fn every_benchmark_case_starts_where_the_spec_says() {
+    let mut env = RocketEnv::new(EnvConfig::default()).unwrap();
+    let w = EnvConfig::default().world;
+    for c in benchmark_cases() {
+        let (_, i) = env.reset(Some(0), Some(&c.reset_options())).unwrap();
+        let f = c.initial.to_fractions();
+        // rapier stores poses in f32: a few ulps at 26 m are ~1e-5 m.
+        assert!((i.state[0] - (f[0] * w.width_m - w.deck_centre_x_m())).abs() < 1e-4, "case {}", c.id);
+        assert!((i.state[1] - (f[1] * w.height_m - w.deck_height_m)).abs() < 1e-4, "case {}", c.id);
+        for k in 2..6 {
+            assert!((i.state[k] - f[k]).abs() < 1e-5, "case {} component {k}: {}", c.id, i.state[k]);
+        }
+        // The constant force acts from the first step; the pulse only at t = 1 s.
+        let s = env.step(&[0.0, 0.0, 0.0]).unwrap();
+        let expect = if (19..=21).contains(&c.id) { [12.0, 0.0] } else { [0.0, 0.0] };
+        assert_eq!(s.info.disturbance_n, expect, "case {}", c.id);
+    }
+}

@@ -710,6 +710,23 @@ impl Multibody {
         let l = d.norm();
         (d.y.atan2(d.x), (d.z / l).asin(), l)
     }
+    /// Rates of the chord's libration: (θ̇, φ̇, l̇) (rad/s, rad/s, m/s).
+    pub fn libration_rates(&self) -> (f64, f64, f64) {
+        let p = self.positions();
+        let v = self.velocities();
+        let n = p.len() - 1;
+        let (d, dd) = (p[n] - p[0], v[n] - v[0]);
+        let l = d.norm();
+        let ld = d.dot(&dd) / l;
+        let rxy2 = d.x * d.x + d.y * d.y;
+        let thd = (d.x * dd.y - d.y * dd.x) / rxy2;
+        let phd = (dd.z - d.z / l * ld) / rxy2.sqrt();
+        (thd, phd, ld)
+    }
+    /// The current reel rate l̇₀ of the deployer's unstretched length (m/s).
+    pub fn reel_rate(&self) -> f64 {
+        self.rhs().reel(self.ode.y()).1
+    }
     /// The parameter set.
     pub fn params(&self) -> &TetherParams {
         &self.params

@@ -1,17 +1,28 @@
 //! # gnc-tether — tethered satellite systems
 //!
-//! Models of a two-body tethered satellite (mother m1, subsatellite m2) on a Keplerian orbit:
-//! the straight inelastic tether ([`rigid`]) used for control and estimation, and the retrieval
-//! benchmark of the seed's section 5.4.
+//! Models of a two-body tethered satellite (mother m1, subsatellite m2) on a Keplerian orbit
+//! (seed sections 2–5):
+//!
+//! - [`params`]: the one dimensional parameter set ([`params::TetherParams`]), validated.
+//! - [`rigid`]: the straight inelastic tether used for control and estimation — the classic
+//!   planar benchmark model, the general 3D / eccentric / massive-tether model in true anomaly
+//!   (tension, reel-rate or reel-acceleration input) and its time-domain form.
+//! - [`multibody`]: the lumped-mass elastic tether, the truth plant (adaptive Dormand–Prince,
+//!   slack events, bead insertion and removal).
+//! - [`sensors`]: deployer tension vector, reel rate, GPS with Gauss–Markov errors.
+//! - [`estimation`]: measurement and process models for the filters of `gnc::estimate`.
+//! - [`scenario`]: the `tether-estimation` scenario; [`plot`]: a small SVG line-plot writer.
+//! - [`bench`](mod@bench): the estimator figures of `gnc bench`; the retrieval benchmark of the seed's
+//!   section 5.4 lives in `retrieval` and `bench_ocp`.
 #![deny(missing_docs)]
 
 pub mod bench;
+pub mod bench_ocp;
 pub mod estimation;
 pub mod multibody;
 pub mod params;
 pub mod plot;
+pub mod retrieval;
 pub mod rigid;
 pub mod scenario;
 pub mod sensors;
-pub mod retrieval;
-pub mod bench_ocp;

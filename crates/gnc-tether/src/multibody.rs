@@ -784,4 +784,22 @@ mod tests {
         let (th, ph, l) = mb.libration();
         assert!((th - 0.2).abs() < 1e-12 && (ph - 0.05).abs() < 1e-12 && (l - 4500.0).abs() < 1e-9);
     }
+
+    /// Regression: the integrator's first-same-as-last stage was reused after a change of the
+    /// reel command, so the first step after the change ran with the old rate (≈ 1 mm error in
+    /// the reeled length per change).
+    #[test]
+    fn issue_stale_fsal_after_reel_command_change() {
+        let mut mb = plant();
+        let l0 = mb.deployed_length();
+        let mut expected = l0;
+        let mut t = 0.0;
+        for (k, rate) in [1.0, -2.0, 0.5, 3.0, -1.0].iter().enumerate() {
+            t += 40.0 + 7.0 * k as f64;
+            let t_prev = mb.time();
+            mb.advance(t, ReelCommand::ReelRate(*rate)).unwrap();
+            expected += rate * (t - t_prev);
+            assert!((mb.deployed_length() - expected).abs() < 1e-9, "{} vs {expected}", mb.deployed_length());
+        }
+    }
 }

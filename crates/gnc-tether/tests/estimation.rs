@@ -19,7 +19,7 @@ fn gauss<const N: usize>(rng: &mut gnc::rng::Rng, root: &nalgebra::SMatrix<f64, 
 
 /// Average NEES over the runs at every step, for the split (trait) CKF, the seed single-pass
 /// CKF and the SR-CKF.
-fn campaign() -> [Vec<f64>; 3] {
+fn campaign() -> ([Vec<f64>; 3], Vec<f64>) {
     let q = Vector2::new(1e-4, 1e-4);
     let process = planar_process(q[0], q[1]).unwrap();
     let sig = Vector3::new(0.02, 0.02, 2e-3);
@@ -28,6 +28,7 @@ fn campaign() -> [Vec<f64>; 3] {
     let p0 = Matrix4::from_diagonal(&Vector4::new(4e-3, 1e-3, 1e-3, 1e-4));
     let p0_root = p0.cholesky().unwrap().l();
     let mut sums = [vec![0.0; STEPS], vec![0.0; STEPS], vec![0.0; STEPS]];
+    let mut nis = vec![0.0; STEPS];
     for run in 0..RUNS {
         let mut rng = stream(7, &format!("tether.mc.{run}"));
         let mut x = x0 + gauss(&mut rng, &p0_root);
@@ -42,7 +43,7 @@ fn campaign() -> [Vec<f64>; 3] {
             x = process.propagate(t0, DT, &x, &u, &v);
             let y = PlanarTensionReel.h(t0 + DT, &x, &u) + gauss(&mut rng, &r.cholesky().unwrap().l());
             a.predict(t0 + DT, &u).unwrap();
-            a.update(&PlanarTensionReel, &u, &y, &r).unwrap();
+            nis[k] += a.update(&PlanarTensionReel, &u, &y, &r).unwrap().nis / RUNS as f64;
             b.step_seed(t0 + DT, &u, &PlanarTensionReel, &y, &r).unwrap();
             c.predict(t0 + DT, &u).unwrap();
             c.update(&PlanarTensionReel, &u, &y, &r).unwrap();
@@ -51,13 +52,13 @@ fn campaign() -> [Vec<f64>; 3] {
             sums[2][k] += nees(&(x - c.mean()), &c.covariance()).unwrap() / RUNS as f64;
         }
     }
-    sums
+    (sums, nis)
 }
 
 #[test]
 fn ckf_average_nees_lies_in_the_95_percent_band() {
     let band = Chi2Band::average(4.0, RUNS, 0.95);
-    let [split, seed, sr] = campaign();
+    let ([split, seed, sr], anis) = campaign();
     for (name, anees) in [("ckf", &split), ("ckf seed form", &seed), ("sr-ckf", &sr)] {
         let last = *anees.last().unwrap();
         assert!(band.contains(last), "{name}: final ANEES {last} outside {band:?}");
@@ -67,4 +68,9 @@ fn ckf_average_nees_lies_in_the_95_percent_band() {
         let mean: f64 = anees.iter().sum::<f64>() / STEPS as f64;
         assert!((mean - 4.0).abs() < 0.4, "{name}: time-averaged ANEES {mean}");
     }
+    // The innovations: average NIS against χ²(3).
+    let band = Chi2Band::average(3.0, RUNS, 0.95);
+    let inside = anis.iter().filter(|v| band.contains(**v)).count();
+    assert!(inside as f64 >= 0.85 * STEPS as f64, "NIS: only {inside}/{STEPS} inside {band:?}");
+    assert!(band.contains(*anis.last().unwrap()));
 }

@@ -66,6 +66,7 @@ fn ckf_average_nees_lies_in_the_95_percent_band() {
         let inside = anees.iter().filter(|v| band.contains(**v)).count();
         assert!(inside as f64 >= 0.85 * STEPS as f64, "{name}: only {inside}/{STEPS} inside {band:?}");
         let mean: f64 = anees.iter().sum::<f64>() / STEPS as f64;
+        eprintln!("{name}: final ANEES {last:.3}, time mean {mean:.3}, {inside}/{STEPS} in {band:?}");
         assert!((mean - 4.0).abs() < 0.4, "{name}: time-averaged ANEES {mean}");
     }
     // The innovations: average NIS against χ²(3).

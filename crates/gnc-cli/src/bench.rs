@@ -42,7 +42,12 @@ pub fn core_figures() -> Vec<Figure> {
 /// Every figure, optionally only those whose name starts with `filter`.
 pub fn all(filter: Option<&str>) -> Vec<Figure> {
     type Source = (&'static str, fn() -> Vec<Figure>);
-    let sources: &[Source] = &[("integrate.", core_figures)];
+    let sources: &[Source] = &[
+        ("integrate.", core_figures),
+        ("estimate.", gnc_tether::bench::figures),
+        ("ocp.", gnc_tether::bench_ocp::figures),
+        ("rocket.", gnc_rocket::bench::figures),
+    ];
     let mut out = Vec::new();
     for (prefix, f) in sources {
         // Skip whole sources that cannot match the filter.

@@ -72,7 +72,7 @@ fn main() -> ExitCode {
             } else {
                 for f in &figs {
                     let p99 = f.p99.map(|p| format!("  (p99 {p:.4})")).unwrap_or_default();
-                    println!("{:<36} {:>14.4} {:?}{p99}", f.name, f.median, f.unit);
+                    println!("{:<36} {:>14.4} {}{p99}", f.name, f.median, f.unit.as_str());
                 }
             }
             ExitCode::SUCCESS

@@ -5,12 +5,16 @@
 use crate::cart_pendulum::CartPendulumScenario;
 use gnc::config::InvalidField;
 use gnc::sim::output::{OutputSet, RunSummary};
+use gnc_rocket::scenario::{FreefallScenario, HoverScenario};
 use serde::Deserialize;
 use std::path::Path;
 
 /// The built-in scenarios, embedded in the binary: (file name, contents).
-pub const BUILTIN: &[(&str, &str)] =
-    &[("cart-pendulum.toml", include_str!("../../../scenarios/cart-pendulum.toml"))];
+pub const BUILTIN: &[(&str, &str)] = &[
+    ("cart-pendulum.toml", include_str!("../../../scenarios/cart-pendulum.toml")),
+    ("rocket-freefall.toml", include_str!("../../../scenarios/rocket-freefall.toml")),
+    ("rocket-hover.toml", include_str!("../../../scenarios/rocket-hover.toml")),
+];
 
 fn default_seed() -> u64 {
     1
@@ -26,27 +30,39 @@ struct ScenarioFile {
     seed: u64,
     #[serde(rename = "cart-pendulum")]
     cart_pendulum: Option<CartPendulumScenario>,
+    #[serde(rename = "rocket-freefall")]
+    rocket_freefall: Option<FreefallScenario>,
+    #[serde(rename = "rocket-hover")]
+    rocket_hover: Option<HoverScenario>,
 }
 
 /// A scenario's kind and its parameters.
 pub enum Kind {
     /// The harness demo.
     CartPendulum(Box<CartPendulumScenario>),
+    /// Rocket free fall (engines off).
+    RocketFreefall(Box<FreefallScenario>),
+    /// Rocket hover under design-model feedback.
+    RocketHover(Box<HoverScenario>),
 }
 
 /// All kind table names, for error messages.
-pub const KINDS: &[&str] = &["cart-pendulum"];
+pub const KINDS: &[&str] = &["cart-pendulum", "rocket-freefall", "rocket-hover"];
 
 impl Kind {
     /// The kind's table name.
     pub fn name(&self) -> &'static str {
         match self {
             Kind::CartPendulum(_) => "cart-pendulum",
+            Kind::RocketFreefall(_) => "rocket-freefall",
+            Kind::RocketHover(_) => "rocket-hover",
         }
     }
     fn validate(&self) -> Result<(), InvalidField> {
         match self {
             Kind::CartPendulum(s) => s.validate(),
+            Kind::RocketFreefall(s) => s.validate(),
+            Kind::RocketHover(s) => s.validate(),
         }
     }
     /// Run it.
@@ -57,6 +73,8 @@ impl Kind {
     ) -> Result<(RunSummary, OutputSet), Box<dyn std::error::Error + Send + Sync>> {
         match self {
             Kind::CartPendulum(s) => s.run(name, seed),
+            Kind::RocketFreefall(s) => s.run(name, seed),
+            Kind::RocketHover(s) => s.run(name, seed),
         }
     }
 }
@@ -150,6 +168,12 @@ pub fn parse(origin: &str, text: &str) -> Result<Scenario, LoadError> {
     let mut kinds = Vec::new();
     if let Some(s) = file.cart_pendulum {
         kinds.push(Kind::CartPendulum(Box::new(s)));
+    }
+    if let Some(s) = file.rocket_freefall {
+        kinds.push(Kind::RocketFreefall(Box::new(s)));
+    }
+    if let Some(s) = file.rocket_hover {
+        kinds.push(Kind::RocketHover(Box::new(s)));
     }
     if kinds.len() != 1 {
         return Err(LoadError(format!(

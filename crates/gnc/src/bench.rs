@@ -30,6 +30,17 @@ pub enum Unit {
 }
 
 impl Unit {
+    /// The unit's name as printed in JSON (`ns`, `us`, `ms`, `s`, `steps_per_s`).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Unit::Ns => "ns",
+            Unit::Us => "us",
+            Unit::Ms => "ms",
+            Unit::S => "s",
+            Unit::StepsPerS => "steps_per_s",
+        }
+    }
+
     fn scale_from_s(self) -> f64 {
         match self {
             Unit::Ns => 1e9,

@@ -197,11 +197,20 @@ impl Obs {
     pub fn as_slice(&self) -> &[f64] {
         &self.data[..self.len]
     }
+    /// Number of values (10 full, 8 thesis).
+    pub fn len(&self) -> usize {
+        self.len
+    }
+    /// Always false (an observation has at least 8 values).
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
 }
 
 /// Initial state of an episode: [x/W, z/H, ẋ, ż, θ, θ̇] of the vehicle's centre of mass.
+/// Missing fields take the values of benchmark case 1.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct InitialState {
     /// x as a fraction of the world width.
     pub x_frac: f64,

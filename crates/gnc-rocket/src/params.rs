@@ -154,7 +154,7 @@ pub struct VehicleParams {
     pub leg_spring_target_rad: f64,
     /// Leg spring stiffness, N·m/rad (default 400).
     pub leg_spring_stiffness_nm_rad: f64,
-    /// Leg spring damping, N·m·s/rad (default 40).
+    /// Leg spring damping (the legs' shock absorbers), N·m·s/rad (default 150).
     pub leg_spring_damping_nms_rad: f64,
     /// Maximum leg motor torque, N·m (default 113).
     pub leg_max_torque_nm: f64,
@@ -205,7 +205,7 @@ impl Default for VehicleParams {
             leg_angle_max_rad: 45f64.to_radians(),
             leg_spring_target_rad: 40f64.to_radians(),
             leg_spring_stiffness_nm_rad: 400.0,
-            leg_spring_damping_nms_rad: 40.0,
+            leg_spring_damping_nms_rad: 150.0,
             leg_max_torque_nm: 113.0,
             nozzle_width_m: 0.333,
             nozzle_length_m: 0.946,

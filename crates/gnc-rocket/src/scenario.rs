@@ -188,7 +188,8 @@ pub struct HoverScenario {
     pub altitude_bandwidth_rad_s: f64,
     /// Closed-loop bandwidth of the attitude hold, rad/s (default 4).
     pub attitude_bandwidth_rad_s: f64,
-    /// Environment configuration (defaults: the thesis world; engines are never cut here).
+    /// Environment configuration (default: the thesis world with the engine cut at contact
+    /// disabled; a given `env` table starts from [`EnvConfig::default`], where it is enabled).
     pub env: EnvConfig,
 }
 
@@ -320,6 +321,25 @@ mod tests {
         let mut bad = FreefallScenario::default();
         bad.env.thrust_noise = 5.0;
         assert_eq!(bad.validate().unwrap_err().key, "env.thrust_noise");
+    }
+
+    #[test]
+    fn scenario_tables_parse_from_toml() {
+        #[derive(Deserialize)]
+        struct File {
+            #[serde(rename = "rocket-hover")]
+            hover: HoverScenario,
+        }
+        let f: File = toml::from_str(
+            "[rocket-hover]\naltitude_m = 6.0\ninitial = { z_frac = 0.4 }\n[rocket-hover.env]\nthrust_noise = 0.1\n",
+        )
+        .unwrap();
+        assert_eq!(f.hover.altitude_m, 6.0);
+        assert_eq!(f.hover.initial.z_frac, 0.4);
+        assert_eq!(f.hover.initial.vz_m_s, -15.0, "missing initial fields take case 1's values");
+        assert_eq!(f.hover.env.thrust_noise, 0.1);
+        assert!(f.hover.env.engine_cut_on_contact, "a given env table starts from EnvConfig::default()");
+        assert!(toml::from_str::<File>("[rocket-hover]\naltitude = 6.0\n").is_err());
     }
 
     #[test]

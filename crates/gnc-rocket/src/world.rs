@@ -15,7 +15,15 @@
 //! The gimbal angle φ is positive when it deflects the thrust towards +x in the body frame (the
 //! nozzle joint angle is −φ); a positive side thrust pushes the body towards its own +x.
 //!
-//! rapier2d runs in `f32`; the public boundary is `f64`.
+//! rapier2d runs in `f32`; the public boundary is `f64`. Measured with `f32` (tests/physics.rs):
+//! free fall matches z₀ + v₀t − ½gt² to 2·10⁻⁵ m over 15 m of fall, the hover thrust matches
+//! W/cos φ to 0.04 %, a side-thruster pulse's angular impulse matches the design model to 0.01 %,
+//! the design model's accelerations match one physics step to 1 %; bit-for-bit determinism
+//! holds. None of this needs `rapier2d-f64`, which would also cost speed, so `f32` stays.
+//!
+//! Rapier integrates each of its substeps by semi-implicit Euler, whose positions run half a
+//! substep ahead of its velocities; the reported state is synchronised (see
+//! [`RocketWorld::position_lead_s`]), which makes constant-acceleration motion exact.
 
 use crate::params::{VehicleParams, WorldParams};
 use rapier2d::prelude::*;

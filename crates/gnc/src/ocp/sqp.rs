@@ -190,6 +190,7 @@ impl SqpSettings {
         pos(self.min_step, "min_step")?;
         pos(self.max_regularization, "max_regularization")?;
         pos(self.qp_tol, "qp_tol")?;
+        pos(self.exact_hessian_primal, "exact_hessian_primal")?;
         if !(self.armijo > 0.0 && self.armijo < 0.5) {
             return Err(OcpError::InvalidSettings {
                 field: "armijo",

@@ -24,7 +24,10 @@ fn main() -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
             let alpha = -9.0 * (s[4] - theta_ref) - 6.0 * s[5];
             let phi = d.inertia_kgm2 * alpha / (fe.max(50.0) * d.l1_m);
             let side = (-0.3 * s[0] - 0.8 * s[2]).clamp(-1.0, 1.0);
-            let st = env.step(&[fe / full, side, phi / lim])?;
+            // After touchdown the engines are cut (thesis rule); centre the gimbal too, or its
+            // servo keeps rocking the vehicle on its legs.
+            let gimbal = if info.touchdown.is_some() { 0.0 } else { phi / lim };
+            let st = env.step(&[fe / full, side, gimbal])?;
             info = st.info;
             if st.terminated || st.truncated {
                 break;

@@ -579,7 +579,8 @@ pub struct RocketEnv {
 }
 
 impl RocketEnv {
-    /// A new environment (call [`Env::reset`] before stepping).
+    /// A new environment (call [`Env::reset`] before stepping; until a seed is given its random
+    /// streams are those of seed 0).
     ///
     /// # Errors
     /// An invalid configuration.

@@ -148,3 +148,39 @@ fn thrust_noise_is_bounded_and_seeded() {
     assert_eq!(a, run(1));
     assert_ne!(a, run(2));
 }
+
+#[test]
+fn random_barge_motion_stays_within_its_amplitudes_and_follows_the_seed() {
+    let w = EnvConfig::default().world;
+    let dist = Disturbances {
+        barge: BargeMotion::Random { surge_m: 1.0, heave_m: 0.3, roll_m: 0.4, period_s: 3.0 },
+        ..Disturbances::default()
+    };
+    let run = |seed: u64| {
+        let mut env = RocketEnv::new(EnvConfig::default()).unwrap();
+        let opts = ResetOptions {
+            initial: Some(InitialState::from_fractions([0.5, 0.9, 0.0, 0.0, 0.0, 0.0])),
+            disturbances: Some(dist.clone()),
+        };
+        env.reset(Some(seed), Some(&opts)).unwrap();
+        (0..120)
+            .map(|_| {
+                env.step(&[0.59, 0.0, 0.0]).unwrap();
+                env.world().barge_pose()
+            })
+            .collect::<Vec<_>>()
+    };
+    let a = run(4);
+    let (mut xmin, mut xmax) = (f64::INFINITY, f64::NEG_INFINITY);
+    for p in &a {
+        assert!((p.x - w.deck_centre_x_m()).abs() <= 1.0 + 1e-4);
+        assert!((p.z - w.deck_height_m).abs() <= 0.3 + 1e-4);
+        assert!(p.angle.abs() <= (0.4f64).atan2(w.deck_width_m()) + 1e-5);
+        xmin = xmin.min(p.x);
+        xmax = xmax.max(p.x);
+    }
+    // Two full periods: the surge swings through at least its minimum amplitude (0.5 × 1 m) each way.
+    assert!(xmax - xmin > 0.9, "{xmin} {xmax}");
+    assert_eq!(a, run(4));
+    assert_ne!(a, run(5));
+}

@@ -11,7 +11,7 @@
 //! All quantities are nondimensional: time ν (rad of orbit), lengths in L_ref, tension in
 //! m*_ref L_ref n_p² (see [`crate::params::TetherParams`]).
 
-use crate::rigid::{ClassicTether, RigidTether};
+use crate::rigid::{ClassicTether, LengthInput, RigidTether};
 use gnc::dynamics::{Dynamics, MeasurementModel};
 use gnc::estimate::{EstimateError, ProcessModel};
 use gnc::scalar::Scalar;
@@ -46,7 +46,7 @@ pub fn planar_process(
 /// δ' = −δ/τ (first-order Gauss–Markov, τ in rad of orbit; τ = ∞ gives a random walk).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GpsAugmented {
-    /// The rigid model (its input must be [`crate::rigid::LengthInput::ReelAcceleration`]).
+    /// The rigid model (reel-acceleration or tension input).
     pub rigid: RigidTether,
     /// GPS error correlation time τ (rad of orbit; `f64::INFINITY` for a random walk).
     pub tau: f64,
@@ -69,8 +69,9 @@ pub fn tether_direction<S: Scalar>(theta: S, phi: S) -> [S; 3] {
     [theta.cos() * cp, theta.sin() * cp, phi.sin()]
 }
 
-/// The tension vector at the deployer (seed eq 35): T̃ (cosθ cosφ, sinθ cosφ, sinφ), T̃ the
-/// tension the rigid model needs for the commanded reel acceleration (its length equation).
+/// The tension vector at the deployer (seed eq 35): T̃ (cosθ cosφ, sinθ cosφ, sinφ), with T̃
+/// the commanded tension u₀ when the rigid model is tension-driven, or the tension its length
+/// equation needs for the commanded reel acceleration u₀ otherwise.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TensionVector {
     /// The rigid model.
@@ -80,7 +81,10 @@ pub struct TensionVector {
 impl MeasurementModel<9, 3, 3> for TensionVector {
     fn h<S: Scalar>(&self, nu: S, x: &SVector<S, 9>, u: &SVector<S, 3>) -> SVector<S, 3> {
         let xr = SVector::<S, 6>::from_fn(|i, _| x[i]);
-        let t = self.rigid.tension_for(nu, &xr, u[0]);
+        let t = match self.rigid.input {
+            LengthInput::ReelAcceleration => self.rigid.tension_for(nu, &xr, u[0]),
+            LengthInput::Tension => u[0],
+        };
         let d = tether_direction(x[0], x[2]);
         SVector::<S, 3>::new(t * d[0], t * d[1], t * d[2])
     }

@@ -11,6 +11,8 @@
 //!   slack events, bead insertion and removal).
 //! - [`sensors`]: deployer tension vector, reel rate, GPS with Gauss–Markov errors.
 //! - [`estimation`]: measurement and process models for the filters of `gnc::estimate`.
+//! - [`harness`]: the plant, sensors and estimator as blocks of `gnc::sim::harness` (the
+//!   seed's Fig. 7 closed loop).
 //! - [`scenario`]: the `tether-estimation` scenario; [`plot`]: a small SVG line-plot writer.
 //! - [`bench`](mod@bench): the estimator figures of `gnc bench`; the retrieval benchmark of the seed's
 //!   section 5.4 lives in `retrieval` and `bench_ocp`.
@@ -19,6 +21,7 @@
 pub mod bench;
 pub mod bench_ocp;
 pub mod estimation;
+pub mod harness;
 pub mod multibody;
 pub mod params;
 pub mod plot;

@@ -11,16 +11,14 @@
 //! reel = { kind = "constant_rate", rate_m_s = -2.0 }
 //! ```
 
-use crate::estimation::{GpsAugmented, GpsRelative, ReelRate, TensionVector};
+use crate::estimation::{GpsRelative, ReelRate, TensionVector};
 use crate::multibody::{InitialState, Multibody, MultibodySettings, ReelCommand, ReelMode};
 use crate::params::TetherParams;
 use crate::plot::{LinePlot, Series};
 use crate::rigid::{LengthInput, RigidTether};
 use crate::sensors::{GpsSettings, Sample, Sensors, WhiteSensorSettings};
 use gnc::config::{InvalidField, check};
-use gnc::estimate::{
-    Ckf, CkfAdditive, Ekf, Filter, ProcessModel, SrCkf, Ukf, UkfSettings, UpdateStatus, nees,
-};
+use gnc::estimate::{Ckf, CkfAdditive, Ekf, Filter, SrCkf, Ukf, UkfSettings, UpdateStatus, nees};
 use gnc::rng::{normal, stream};
 use gnc::sim::output::{OutputSet, RunSummary, TimeSeries};
 use nalgebra::{Matrix1, Matrix3, SMatrix, SVector, Vector1, Vector3};
@@ -256,23 +254,8 @@ impl TetherEstimation {
     ) -> Result<(RunSummary, OutputSet), Box<dyn std::error::Error + Send + Sync>> {
         self.validate()?;
         let p = &self.params;
-        let q = self.gps.gm_psd_m2_s;
-        let n = p.mean_motion_rad_s();
-        let lr = p.l_ref_m;
-        let rigid = RigidTether::new(p, LengthInput::ReelAcceleration)?;
-        let tau_nd = self.gps.tau_s * n;
-        let model = GpsAugmented { rigid, tau: tau_nd };
-        let mut g = SMatrix::<f64, 9, 6>::zeros();
-        for (i, row) in [1usize, 3, 5, 6, 7, 8].iter().enumerate() {
-            g[(*row, i)] = 1.0;
-        }
-        // Relative GPS error: two receivers → density 2q; nondimensional δ in L_ref, time ν = n t.
-        let q_gps = 2.0 * q / (lr * lr * n);
-        let qa = self.filter.q_accel;
-        let psd = SMatrix::<f64, 6, 6>::from_diagonal(&SVector::<f64, 6>::from_column_slice(&[
-            qa, qa, qa, q_gps, q_gps, q_gps,
-        ]));
-        let process = ProcessModel::new(model, g, psd)?;
+        let process =
+            crate::harness::process_model(p, LengthInput::ReelAcceleration, self.filter.q_accel, &self.gps)?;
         match self.filter.kind {
             FilterKind::Ckf => self.run_with(name, seed, |x, p0| Ckf::new(process.clone(), 0.0, x, p0)),
             FilterKind::CkfAdditive => {

@@ -171,3 +171,56 @@ fn bad_input_is_refused() {
         }
     }
 }
+
+/// On an eccentric reference orbit (e = 0.1) at constant length the libration is forced by the
+/// orbit (θ'' = 2(θ'+1) e sinν/ε − 3 sinθ cosθ/ε, independent of the masses), which exercises
+/// the frame terms Ṙ, ω̇ of the multibody equations. With Λ' = 0 the only error source of the
+/// bound above is the third-order gravity, η ≤ 6 (l/R_p) θ_max (R_p the perigee radius), so
+/// |δθ| ≤ (2π/√3) η over one orbit; Λ moves only by the stretch change, ≤ 2 T_max Λ/EA.
+#[test]
+fn eccentric_reference_orbit_forced_libration_matches_the_rigid_model() {
+    let p = TetherParams { eccentricity: 0.1, altitude_m: 3000e3, ..TetherParams::with_tether_mass() };
+    let s = MultibodySettings { segment_length_m: 2500.0, ..Default::default() };
+    let init = InitialState {
+        nu: 0.0,
+        theta: 0.0,
+        theta_dot: 0.0,
+        phi: 0.0,
+        phi_dot: 0.0,
+        length: 10e3,
+        length_dot: 0.0,
+    };
+    let mut mb = Multibody::new(&p, &s, &init, ReelCommand::ReelRate(0.0)).unwrap();
+    let rigid = RigidTetherReelRate::new(&p).unwrap();
+    let u = Vector3::zeros();
+    let f = |nu: f64, x: &SVector<f64, 5>| rigid.f(nu, x, &u);
+    let x0 = SVector::<f64, 5>::from_column_slice(&[0.0, 0.0, 0.0, 0.0, 0.5]);
+    let mut ode =
+        Dp54::new(0.0, x0, Dp54Settings { rtol: 1e-11, atol: 1e-12, ..Default::default() }).unwrap();
+    let (mut worst, mut worst_l, mut theta_max) = (0.0f64, 0.0f64, 0.0f64);
+    let period = p.period_s();
+    for k in 1..=100 {
+        mb.advance(period * k as f64 / 100.0, ReelCommand::ReelRate(0.0)).unwrap();
+        ode.integrate_to(&f, mb.true_anomaly(), &mut []).unwrap();
+        let (th, _, l) = mb.libration();
+        worst = worst.max((th - ode.y()[0]).abs());
+        worst_l = worst_l.max((l / p.l_ref_m - 0.5).abs());
+        theta_max = theta_max.max(ode.y()[0].abs());
+    }
+    assert!(
+        (mb.true_anomaly() - 2.0 * std::f64::consts::PI).abs() < 1e-6,
+        "ν after one period {}",
+        mb.true_anomaly()
+    );
+    let rp = p.semi_major_axis_m() * (1.0 - p.eccentricity);
+    let bound = 2.0 * std::f64::consts::PI / 3f64.sqrt() * 6.0 * (10e3 / rp) * theta_max;
+    // T ≤ 4 m* n_p² (1+e)⁴ l: the stretch bound on Λ.
+    let t_max =
+        4.0 * p.reduced_mass_ref_kg() * p.rate_scale_rad_s().powi(2) * (1.0 + p.eccentricity).powi(4) * 10e3;
+    let bound_l = 2.0 * t_max * 0.5 / s.ea_n;
+    eprintln!(
+        "eccentric: |Δθ| {worst:.3e} (bound {bound:.3e}, θ_max {theta_max:.3}), |ΔΛ| {worst_l:.2e} (bound {bound_l:.2e})"
+    );
+    assert!(theta_max > 0.05, "the orbit must force a libration");
+    assert!(worst < bound && worst_l < bound_l);
+}

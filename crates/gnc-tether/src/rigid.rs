@@ -226,8 +226,9 @@ impl RigidTether {
     /// J = ½ (m*/m*_ref) Λ² [φ'² + cos²φ (θ'² − 1) − (3cos²θcos²φ − 1)] + ½ (M_e/m*_ref) Λ'²,
     ///
     /// the energy function Σ q̇ ∂L/∂q̇ − L of the autonomous Lagrangian above: rotating-frame
-    /// kinetic energy minus the centrifugal-plus-gravity-gradient potential. dJ/dν = −u₀ Λ'·(…)
-    /// so it is constant only for free length motion.
+    /// kinetic energy minus the centrifugal-plus-gravity-gradient potential. Its rate is the
+    /// power of the generalised forces, dJ/dν = −u₀ Λ' + Q̃_θ θ' + Q̃_φ φ', so it is constant
+    /// for free length motion.
     pub fn jacobi_integral(&self, x: &SVector<f64, 6>) -> f64 {
         let (th, dth, ph, dph, lam, dlam) = (x[0], x[1], x[2], x[3], x[4], x[5]);
         let ms = self.masses.at(lam);

@@ -137,11 +137,18 @@ fn jacobi_integral_is_conserved_with_free_length_over_ten_orbits() {
         );
         assert!(traj.iter().all(|x| x[4] > 0.5 && x[4] < 3.0), "bounded motion expected");
     }
-    // It is not conserved under tension (a check that the test can fail).
-    let m = RigidTether::new(&TetherParams::default(), LengthInput::Tension).unwrap();
-    let x0 = Vector6::new(0.0, -2.0, 0.05, 0.01, 1.0, 0.0);
-    let traj = integrate6(&m, x0, 2.0, Vector3::new(1.0, 0.0, 0.0), 0.5);
-    assert!((m.jacobi_integral(traj.last().unwrap()) - m.jacobi_integral(&x0)).abs() > 1e-3);
+    // Under a constant tension u₀ its rate is the tension's power: J(ν) − J(0) = −u₀ (Λ(ν) − Λ(0)).
+    for params in [TetherParams::default(), TetherParams::with_tether_mass()] {
+        let m = RigidTether::new(&params, LengthInput::Tension).unwrap();
+        let x0 = Vector6::new(0.1, -0.5, 0.05, 0.01, 1.0, 0.0);
+        let u0 = 2.5;
+        let traj = integrate6(&m, x0, 6.0, Vector3::new(u0, 0.0, 0.0), 0.5);
+        for x in &traj {
+            let dj = m.jacobi_integral(x) - m.jacobi_integral(&x0);
+            assert!((dj + u0 * (x[4] - x0[4])).abs() < 1e-9, "{dj} vs {}", -u0 * (x[4] - x0[4]));
+        }
+        assert!((traj.last().unwrap()[4] - x0[4]).abs() > 0.01);
+    }
 }
 
 #[test]

@@ -144,3 +144,29 @@ fn infeasible_bounds_are_reported() {
     let sol = s.solve_cold().unwrap();
     assert_eq!(sol.status, Status::Infeasible, "iterations {}", sol.iterations);
 }
+
+#[test]
+fn bound_screening_gives_the_unscreened_solution() {
+    // u ≤ 5 cuts the unconstrained optimum u = 6 − 12t near t = 0: the bound is active, and
+    // far (distance 5) from the initial guess u = 0, so screening first leaves it out.
+    let build = || {
+        Ocp::builder(DoubleIntegrator, Energy(1.0))
+            .horizon(0.0, 1.0)
+            .initial_state(Vector2::new(0.0, 0.0))
+            .terminal_state(Vector2::new(1.0, 0.0))
+            .control_bounds(Vector1::new(-f64::INFINITY), Vector1::new(5.0))
+            .build()
+            .unwrap()
+    };
+    let mut a = LglSolver::new(build(), settings(20, Form::Integral), SqpSettings::default()).unwrap();
+    let sa = a.solve_cold().unwrap();
+    let full = SqpSettings { bound_screen: None, ..Default::default() };
+    let mut b = LglSolver::new(build(), settings(20, Form::Integral), full).unwrap();
+    let sb = b.solve_cold().unwrap();
+    assert_eq!(sa.status, Status::Converged);
+    assert_eq!(sb.status, Status::Converged);
+    assert!(sa.u.iter().all(|u| u[0] <= 5.0 + 1e-9));
+    assert!(sa.u.iter().any(|u| u[0] > 5.0 - 1e-7), "bound should be active");
+    assert!(sa.cost > 12.0 + 1e-3, "the bound must cost something: {}", sa.cost);
+    assert!((sa.cost - sb.cost).abs() < 1e-10 * sb.cost, "{} vs {}", sa.cost, sb.cost);
+}

@@ -141,6 +141,10 @@ pub struct SqpSettings {
     pub objective_hessian_start: bool,
     /// Primal residual below which the exact Hessian is used (default 1e-3).
     pub exact_hessian_primal: f64,
+    /// Bound screening: only bounds on w within this relative distance, r·(1 + |w_i|), of the
+    /// iterate enter the QP, plus any bound a QP step would violate (added and the QP solved
+    /// again, so the step is the full QP's). `None` keeps every bound row (default Some(0.5)).
+    pub bound_screen: Option<f64>,
 }
 
 impl Default for SqpSettings {
@@ -162,6 +166,7 @@ impl Default for SqpSettings {
             least_squares_multipliers: false,
             objective_hessian_start: true,
             exact_hessian_primal: 1e-3,
+            bound_screen: Some(0.5),
         }
     }
 }
@@ -191,6 +196,9 @@ impl SqpSettings {
         pos(self.max_regularization, "max_regularization")?;
         pos(self.qp_tol, "qp_tol")?;
         pos(self.exact_hessian_primal, "exact_hessian_primal")?;
+        if let Some(r) = self.bound_screen {
+            pos(r, "bound_screen")?;
+        }
         if !(self.armijo > 0.0 && self.armijo < 0.5) {
             return Err(OcpError::InvalidSettings {
                 field: "armijo",
@@ -356,6 +364,10 @@ pub struct SqpSolver {
     q_vals: Vec<f64>,
     b_vals: Vec<f64>,
     qp: Option<DefaultSolver<f64>>,
+    up_in: Vec<bool>,
+    lo_in: Vec<bool>,
+    qp_x: Vec<f64>,
+    qp_z: Vec<f64>,
 }
 
 impl std::fmt::Debug for SqpSolver {
@@ -395,58 +407,8 @@ impl SqpSolver {
         let blocks_idx = nlp.hess_blocks();
         let blocks = blocks_idx.iter().map(|b| DMatrix::zeros(b.len(), b.len())).collect();
         let zb = blocks_idx.iter().map(|b| DMatrix::zeros(b.len(), nf)).collect();
-        // Elastic QP rows: zero cone first, then nonnegative cone.
-        let mut rows = Vec::new();
-        for r in 0..ng {
-            if glo[r] == ghi[r] {
-                rows.push(Row::GEq(r));
-            }
-        }
-        let n_zero = rows.len();
-        for i in 0..nw {
-            if wlo[i] < whi[i] {
-                if whi[i].is_finite() {
-                    rows.push(Row::WUp(i));
-                }
-                if wlo[i].is_finite() {
-                    rows.push(Row::WLo(i));
-                }
-            }
-        }
-        for r in 0..ng {
-            if glo[r] < ghi[r] {
-                if ghi[r].is_finite() {
-                    rows.push(Row::GUp(r));
-                }
-                if glo[r].is_finite() {
-                    rows.push(Row::GLo(r));
-                }
-            }
-        }
-        for r in 0..ng {
-            rows.push(Row::SlackP(r));
-            rows.push(Row::SlackN(r));
-        }
         let nq = nf + 2 * ng;
-        let m = rows.len();
-        // Structural pattern of A in CSC order.
-        let mut a_pattern = Vec::new();
-        for col in 0..nq {
-            for (ri, row) in rows.iter().enumerate() {
-                let nz = match *row {
-                    Row::WUp(_) | Row::WLo(_) => col < nf,
-                    Row::GEq(r) | Row::GUp(r) | Row::GLo(r) => {
-                        col < nf || col == nf + r || col == nf + ng + r
-                    }
-                    Row::SlackP(r) => col == nf + r,
-                    Row::SlackN(r) => col == nf + ng + r,
-                };
-                if nz {
-                    a_pattern.push((ri, col));
-                }
-            }
-        }
-        Ok(Self {
+        let mut out = Self {
             settings,
             ny,
             nw,
@@ -494,16 +456,144 @@ impl SqpSolver {
             ct: vec![0.0; ny],
             gt: vec![0.0; ng],
             corr: DMatrix::zeros(ny, 1),
-            rows,
-            n_zero,
-            aq: DMatrix::zeros(m, nq),
-            a_pattern,
+            rows: Vec::new(),
+            n_zero: 0,
+            aq: DMatrix::zeros(0, nq),
+            a_pattern: Vec::new(),
             a_vals: Vec::new(),
             p_vals: vec![0.0; nf * (nf + 1) / 2],
             q_vals: vec![0.0; nq],
-            b_vals: vec![0.0; m],
+            b_vals: Vec::new(),
             qp: None,
-        })
+            up_in: vec![true; nw],
+            lo_in: vec![true; nw],
+            qp_x: vec![0.0; nq],
+            qp_z: Vec::new(),
+        };
+        out.set_rows();
+        Ok(out)
+    }
+
+    /// Build the elastic QP's rows (zero cone first, then the nonnegative cone) for the bound
+    /// rows currently screened in, its sparsity pattern, and drop the clarabel instance (its
+    /// structure changed).
+    fn set_rows(&mut self) {
+        let (nw, ng, nf) = (self.nw, self.ng, self.nf);
+        let mut rows = Vec::new();
+        for r in 0..ng {
+            if self.glo[r] == self.ghi[r] {
+                rows.push(Row::GEq(r));
+            }
+        }
+        let n_zero = rows.len();
+        for i in 0..nw {
+            if self.wlo[i] < self.whi[i] {
+                if self.whi[i].is_finite() && self.up_in[i] {
+                    rows.push(Row::WUp(i));
+                }
+                if self.wlo[i].is_finite() && self.lo_in[i] {
+                    rows.push(Row::WLo(i));
+                }
+            }
+        }
+        for r in 0..ng {
+            if self.glo[r] < self.ghi[r] {
+                if self.ghi[r].is_finite() {
+                    rows.push(Row::GUp(r));
+                }
+                if self.glo[r].is_finite() {
+                    rows.push(Row::GLo(r));
+                }
+            }
+        }
+        for r in 0..ng {
+            rows.push(Row::SlackP(r));
+            rows.push(Row::SlackN(r));
+        }
+        let nq = nf + 2 * ng;
+        let m = rows.len();
+        let mut a_pattern = Vec::new();
+        for col in 0..nq {
+            for (ri, row) in rows.iter().enumerate() {
+                let nz = match *row {
+                    Row::WUp(_) | Row::WLo(_) => col < nf,
+                    Row::GEq(r) | Row::GUp(r) | Row::GLo(r) => {
+                        col < nf || col == nf + r || col == nf + ng + r
+                    }
+                    Row::SlackP(r) => col == nf + r,
+                    Row::SlackN(r) => col == nf + ng + r,
+                };
+                if nz {
+                    a_pattern.push((ri, col));
+                }
+            }
+        }
+        self.rows = rows;
+        self.n_zero = n_zero;
+        self.a_pattern = a_pattern;
+        self.aq = DMatrix::zeros(m, nq);
+        self.b_vals = vec![0.0; m];
+        self.qp_z = vec![0.0; m];
+        self.qp = None;
+    }
+
+    /// Screen the bound rows on w: keep those within `bound_screen`·(1 + |w_i|) of the
+    /// iterate (all of them when screening is off). Rebuilds the rows if the set changed.
+    fn screen_bounds(&mut self) {
+        let mut changed = false;
+        for i in 0..self.nw {
+            let (up, lo) = match self.settings.bound_screen {
+                None => (true, true),
+                Some(r) => {
+                    let reach = r * (1.0 + self.w[i].abs());
+                    (self.whi[i] - self.w[i] <= reach, self.w[i] - self.wlo[i] <= reach)
+                }
+            };
+            if up != self.up_in[i] || lo != self.lo_in[i] {
+                changed = true;
+                self.up_in[i] = up;
+                self.lo_in[i] = lo;
+            }
+        }
+        if changed {
+            self.set_rows();
+        }
+    }
+
+    /// Solve the QP with the screened bound rows; if the step violates a bound left out, add
+    /// it and solve again (the relaxed QP's solution is the full QP's solution once it
+    /// satisfies every bound: the QP is convex).
+    fn solve_qp_screened(&mut self, rho: f64) -> Result<Option<u32>, OcpError> {
+        let (ny, nw, nf) = (self.ny, self.nw, self.nf);
+        let mut total = 0;
+        loop {
+            let Some(it) = self.solve_qp(rho)? else { return Ok(None) };
+            total += it;
+            let mut changed = false;
+            for i in 0..nw {
+                if self.up_in[i] && self.lo_in[i] {
+                    continue;
+                }
+                let mut step = self.zp[ny + i];
+                for j in 0..nf {
+                    step += self.qbasis[(ny + i, j)] * self.qp_x[j];
+                }
+                let wi = self.w[i] + step;
+                let tol = 1e-12 * (1.0 + self.w[i].abs());
+                if !self.up_in[i] && self.whi[i].is_finite() && wi > self.whi[i] + tol {
+                    self.up_in[i] = true;
+                    changed = true;
+                }
+                if !self.lo_in[i] && self.wlo[i].is_finite() && wi < self.wlo[i] - tol {
+                    self.lo_in[i] = true;
+                    changed = true;
+                }
+            }
+            if !changed {
+                return Ok(Some(total));
+            }
+            self.set_rows();
+        }
     }
 
     /// The settings.
@@ -685,7 +775,8 @@ impl SqpSolver {
                 break;
             };
             // 3. The elastic QP.
-            let qp_iters = match self.solve_qp(rho)? {
+            self.screen_bounds();
+            let qp_iters = match self.solve_qp_screened(rho)? {
                 Some(it) => it,
                 None => {
                     report.status = Status::NumericalError;
@@ -693,15 +784,14 @@ impl SqpSolver {
                 }
             };
             qp_total += qp_iters;
-            let sol = &self.qp.as_ref().expect("QP solver exists after solve_qp").solution;
             // Step in w and the slacks' linearised violation.
-            let d: Vec<f64> = sol.x[..nf].to_vec();
-            let v_lin: f64 = sol.x[nf..].iter().map(|v| v.max(0.0)).sum();
+            let d: Vec<f64> = self.qp_x[..nf].to_vec();
+            let v_lin: f64 = self.qp_x[nf..].iter().map(|v| v.max(0.0)).sum();
             // Multipliers μ, ν from the QP duals.
             self.mu.iter_mut().for_each(|v| *v = 0.0);
             self.nu.iter_mut().for_each(|v| *v = 0.0);
             for (ri, row) in self.rows.iter().enumerate() {
-                let z = sol.z[ri];
+                let z = self.qp_z[ri];
                 match *row {
                     Row::WUp(i) => self.nu[i] += z,
                     Row::WLo(i) => self.nu[i] -= z,
@@ -937,8 +1027,8 @@ impl SqpSolver {
         }
         self.linear_term();
         let mut out = None;
-        if self.solve_qp(rho)?.is_some() {
-            let d: Vec<f64> = self.qp.as_ref().expect("solved").solution.x[..nf].to_vec();
+        if self.solve_qp_screened(rho)?.is_some() {
+            let d: Vec<f64> = self.qp_x[..nf].to_vec();
             for v in 0..ny + nw {
                 let mut s = self.zp[v];
                 for j in 0..nf {
@@ -1169,7 +1259,11 @@ impl SqpSolver {
         let qp = self.qp.as_mut().expect("created above");
         qp.solve();
         match qp.solution.status {
-            SolverStatus::Solved | SolverStatus::AlmostSolved => Ok(Some(qp.solution.iterations)),
+            SolverStatus::Solved | SolverStatus::AlmostSolved => {
+                self.qp_x.copy_from_slice(&qp.solution.x);
+                self.qp_z.copy_from_slice(&qp.solution.z);
+                Ok(Some(qp.solution.iterations))
+            }
             _ => Ok(None),
         }
     }

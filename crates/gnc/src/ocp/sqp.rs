@@ -620,6 +620,13 @@ impl SqpSolver {
         self.lambda.iter_mut().for_each(|v| *v = 0.0);
     }
 
+    /// Use the multipliers now in [`lambda`](Self::lambda), [`mu`](Self::mu),
+    /// [`nu`](Self::nu) as they are on the next solve (a warm start).
+    pub fn keep_duals(&mut self) {
+        self.have_duals = true;
+        self.warm = true;
+    }
+
     /// Re-read the bounds on w and g from `nlp` (after changing e.g. the initial state).
     ///
     /// # Errors

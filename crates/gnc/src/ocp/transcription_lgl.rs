@@ -698,6 +698,12 @@ pub struct LglSolution<const NX: usize, const NU: usize> {
     pub u: Vec<SVector<f64, NU>>,
     /// Per-iteration statistics.
     pub stats: Vec<IterationStats>,
+    /// Multipliers of the dynamics equations (x_1..x_N node-major).
+    pub lambda: Vec<f64>,
+    /// Multipliers of the general constraints (terminal, path, state bounds).
+    pub mu: Vec<f64>,
+    /// Multipliers of the bounds on (x_0, u_0..u_N).
+    pub nu: Vec<f64>,
     bary: Vec<f64>,
 }
 
@@ -742,7 +748,6 @@ impl<const NX: usize, const NU: usize> LglSolution<NX, NU> {
 pub struct LglSolver<M, C, P, const NX: usize, const NU: usize, const NG: usize> {
     tr: LglTranscription<M, C, P, NX, NU, NG>,
     sqp: SqpSolver,
-    dual_horizon: Option<(f64, f64)>,
 }
 
 impl<M, C, P, const NX: usize, const NU: usize, const NG: usize> std::fmt::Debug
@@ -766,7 +771,7 @@ where
     pub fn new(ocp: Ocp<M, C, P, NX, NU, NG>, lgl: LglSettings, sqp: SqpSettings) -> Result<Self, OcpError> {
         let tr = LglTranscription::new(ocp, &lgl)?;
         let sqp = SqpSolver::new(&tr, sqp)?;
-        Ok(Self { tr, sqp, dual_horizon: None })
+        Ok(Self { tr, sqp })
     }
 
     /// The transcription.
@@ -835,8 +840,8 @@ where
     }
 
     /// Warm start from a previous solution: primal values resampled at the current nodes by
-    /// its interpolating polynomials; multipliers kept when the horizon is the one of the last
-    /// solve (else λ is re-estimated and μ, ν kept). Then solve.
+    /// its interpolating polynomials, its multipliers μ, ν (and λ when the nodes are the same;
+    /// else λ is re-estimated). Then solve.
     ///
     /// # Errors
     /// As [`SqpSolver::solve`].
@@ -847,8 +852,16 @@ where
         let xs: Vec<_> = self.tr.times().iter().map(|&t| prev.state_at(t)).collect();
         let us: Vec<_> = self.tr.times().iter().map(|&t| prev.control_at(t)).collect();
         self.tr.pack(&xs, &us, &mut self.sqp.y, &mut self.sqp.w);
-        if !same || self.dual_horizon != Some((self.tr.ocp().t0, self.tr.ocp().tf)) {
-            // Keep μ and ν, re-estimate λ on the first iteration.
+        // Multipliers from the previous solution: μ and ν always (same structure); λ as well
+        // when the nodes did not move, else re-estimated on the first iteration.
+        if prev.mu.len() == self.sqp.mu.len() && prev.nu.len() == self.sqp.nu.len() {
+            self.sqp.mu.copy_from_slice(&prev.mu);
+            self.sqp.nu.copy_from_slice(&prev.nu);
+        }
+        if same && prev.lambda.len() == self.sqp.lambda.len() {
+            self.sqp.lambda.copy_from_slice(&prev.lambda);
+            self.sqp.keep_duals();
+        } else {
             self.sqp.reset_lambda();
         }
         self.run()
@@ -858,7 +871,6 @@ where
         let start = Instant::now();
         let report = self.sqp.solve(&mut self.tr)?;
         let solve_ms = start.elapsed().as_secs_f64() * 1e3;
-        self.dual_horizon = Some((self.tr.ocp().t0, self.tr.ocp().tf));
         let (x, u) = self.tr.unpack(&self.sqp.y, &self.sqp.w);
         Ok(LglSolution {
             status: report.status,
@@ -870,6 +882,9 @@ where
             x,
             u,
             stats: self.sqp.stats.clone(),
+            lambda: self.sqp.lambda.clone(),
+            mu: self.sqp.mu.clone(),
+            nu: self.sqp.nu.clone(),
             bary: self.tr.lgl().bary_weights().to_vec(),
         })
     }

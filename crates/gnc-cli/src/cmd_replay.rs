@@ -14,17 +14,18 @@ pub struct ReplayArgs {
     pub out: Option<PathBuf>,
 }
 
-/// Run `gnc replay`: returns the process exit code (0 on success, 1 on any error, reported on
-/// stderr as one line naming the file).
+/// Run `gnc replay`: returns the process exit code (0 on success; 2 when the episode file is
+/// missing, malformed or would be overwritten; 1 when the page cannot be written), errors
+/// reported on stderr as one line naming the file.
 pub fn run(args: &ReplayArgs) -> i32 {
     match replay(args) {
         Ok(out) => {
             println!("wrote {}", out.display());
             0
         }
-        Err(e) => {
+        Err((code, e)) => {
             eprintln!("error: {e}");
-            1
+            code
         }
     }
 }
@@ -33,16 +34,19 @@ fn output_path(args: &ReplayArgs) -> PathBuf {
     args.out.clone().unwrap_or_else(|| args.file.with_extension("html"))
 }
 
-fn replay(args: &ReplayArgs) -> Result<PathBuf, String> {
+fn replay(args: &ReplayArgs) -> Result<PathBuf, (i32, String)> {
     let file: &Path = &args.file;
-    let text = std::fs::read_to_string(file).map_err(|e| format!("{}: {e}", file.display()))?;
+    let text = std::fs::read_to_string(file).map_err(|e| (2, format!("{}: {e}", file.display())))?;
     let episode =
-        gnc_rocket::replay::Episode::from_json(&text).map_err(|e| format!("{}: {e}", file.display()))?;
+        gnc_rocket::replay::Episode::from_json(&text).map_err(|e| (2, format!("{}: {e}", file.display())))?;
     let out = output_path(args);
     if out == args.file {
-        return Err(format!("{}: the output would overwrite the episode file; pass --out", out.display()));
+        return Err((
+            2,
+            format!("{}: the output would overwrite the episode file; pass --out", out.display()),
+        ));
     }
     let html = gnc_rocket::replay::to_html(&episode);
-    gnc::sim::output::write_atomic(&out, html.as_bytes()).map_err(|e| e.to_string())?;
+    gnc::sim::output::write_atomic(&out, html.as_bytes()).map_err(|e| (1, e.to_string()))?;
     Ok(out)
 }

@@ -4,6 +4,8 @@
 
 mod bench;
 mod cart_pendulum;
+mod cmd_replay;
+mod cmd_solve;
 mod scenario;
 
 use clap::{Parser, Subcommand};
@@ -37,6 +39,10 @@ enum Command {
     },
     /// List the built-in scenarios.
     Scenarios,
+    /// Solve an optimal-control benchmark problem (LGL pseudospectral, sparse SQP).
+    Solve(cmd_solve::SolveArgs),
+    /// Turn a saved rocket episode (replay.json) into an animated HTML page.
+    Replay(cmd_replay::ReplayArgs),
     /// Measure the performance figures.
     Bench {
         /// Print one JSON object `{name: {median, unit, p99}}`.
@@ -52,6 +58,8 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
         Command::Run { scenario, out, seed, resume } => run(scenario.as_deref(), &out, seed, resume),
+        Command::Solve(args) => code(cmd_solve::run(&args)),
+        Command::Replay(args) => code(cmd_replay::run(&args)),
         Command::Scenarios => {
             for (f, text) in scenario::BUILTIN {
                 match scenario::parse(f, text) {
@@ -78,6 +86,10 @@ fn main() -> ExitCode {
             ExitCode::SUCCESS
         }
     }
+}
+
+fn code(c: i32) -> ExitCode {
+    ExitCode::from(u8::try_from(c).unwrap_or(1))
 }
 
 fn run(arg: Option<&str>, out: &std::path::Path, seed: Option<u64>, resume: bool) -> ExitCode {

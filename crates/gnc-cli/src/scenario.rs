@@ -6,6 +6,7 @@ use crate::cart_pendulum::CartPendulumScenario;
 use gnc::config::InvalidField;
 use gnc::sim::output::{OutputSet, RunSummary};
 use gnc_rocket::scenario::{FreefallScenario, HoverScenario};
+use gnc_tether::scenario::TetherEstimation;
 use serde::Deserialize;
 use std::path::Path;
 
@@ -14,6 +15,7 @@ pub const BUILTIN: &[(&str, &str)] = &[
     ("cart-pendulum.toml", include_str!("../../../scenarios/cart-pendulum.toml")),
     ("rocket-freefall.toml", include_str!("../../../scenarios/rocket-freefall.toml")),
     ("rocket-hover.toml", include_str!("../../../scenarios/rocket-hover.toml")),
+    ("tether-estimation.toml", include_str!("../../../scenarios/tether-estimation.toml")),
 ];
 
 fn default_seed() -> u64 {
@@ -34,6 +36,8 @@ struct ScenarioFile {
     rocket_freefall: Option<FreefallScenario>,
     #[serde(rename = "rocket-hover")]
     rocket_hover: Option<HoverScenario>,
+    #[serde(rename = "tether-estimation")]
+    tether_estimation: Option<TetherEstimation>,
 }
 
 /// A scenario's kind and its parameters.
@@ -44,10 +48,12 @@ pub enum Kind {
     RocketFreefall(Box<FreefallScenario>),
     /// Rocket hover under design-model feedback.
     RocketHover(Box<HoverScenario>),
+    /// Tether state estimation: multibody truth, three sensors, a Kalman filter.
+    TetherEstimation(Box<TetherEstimation>),
 }
 
 /// All kind table names, for error messages.
-pub const KINDS: &[&str] = &["cart-pendulum", "rocket-freefall", "rocket-hover"];
+pub const KINDS: &[&str] = &["cart-pendulum", "rocket-freefall", "rocket-hover", "tether-estimation"];
 
 impl Kind {
     /// The kind's table name.
@@ -56,6 +62,7 @@ impl Kind {
             Kind::CartPendulum(_) => "cart-pendulum",
             Kind::RocketFreefall(_) => "rocket-freefall",
             Kind::RocketHover(_) => "rocket-hover",
+            Kind::TetherEstimation(_) => "tether-estimation",
         }
     }
     fn validate(&self) -> Result<(), InvalidField> {
@@ -63,6 +70,7 @@ impl Kind {
             Kind::CartPendulum(s) => s.validate(),
             Kind::RocketFreefall(s) => s.validate(),
             Kind::RocketHover(s) => s.validate(),
+            Kind::TetherEstimation(s) => s.validate(),
         }
     }
     /// Run it.
@@ -75,6 +83,7 @@ impl Kind {
             Kind::CartPendulum(s) => s.run(name, seed),
             Kind::RocketFreefall(s) => s.run(name, seed),
             Kind::RocketHover(s) => s.run(name, seed),
+            Kind::TetherEstimation(s) => s.run(name, seed),
         }
     }
 }
@@ -174,6 +183,9 @@ pub fn parse(origin: &str, text: &str) -> Result<Scenario, LoadError> {
     }
     if let Some(s) = file.rocket_hover {
         kinds.push(Kind::RocketHover(Box::new(s)));
+    }
+    if let Some(s) = file.tether_estimation {
+        kinds.push(Kind::TetherEstimation(Box::new(s)));
     }
     if kinds.len() != 1 {
         return Err(LoadError(format!(

@@ -101,3 +101,35 @@ fn resume_skips_completed_runs_of_the_same_input_only() {
     let input = std::fs::read_to_string(d.join("o/cart-pendulum/input.toml")).unwrap();
     assert!(input.starts_with("# seed used: 9\n"));
 }
+
+#[test]
+fn replay_turns_a_saved_episode_into_one_page_and_refuses_bad_files() {
+    let d = scratch("replay");
+    assert!(gnc(&["run", "rocket-hover", "--out", "o"], &d).status.success());
+    let o = gnc(&["replay", "o/rocket-hover/replay.json", "--out", "page.html"], &d);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let html = std::fs::read_to_string(d.join("page.html")).unwrap();
+    assert!(html.starts_with("<!DOCTYPE html>") || html.starts_with("<!doctype html>"), "{}", &html[..40]);
+    assert!(html.contains("<canvas") && !html.contains("src=\"http"), "self-contained canvas page");
+    std::fs::write(d.join("bad.json"), "{\"frames\": 3").unwrap();
+    let o = gnc(&["replay", "bad.json", "--out", "bad.html"], &d);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("bad.json"));
+    assert!(!d.join("bad.html").exists());
+}
+
+#[test]
+fn solve_reports_status_cost_and_exit_codes() {
+    let d = scratch("solve");
+    let o = gnc(&["solve", "retrieval", "--json", "--out", "s"], &d);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["status"], "converged");
+    for k in ["cost", "iterations", "solve_ms", "kkt", "max_u"] {
+        assert!(v[k].is_number(), "{k}: {v}");
+    }
+    assert!(d.join("s/nodes.csv").exists() && d.join("s/dense.csv").exists());
+    // τf = 10 with u ≤ 3 has no feasible solution: exit 3.
+    assert_eq!(gnc(&["solve", "retrieval", "--umax", "3", "--out", "s3"], &d).status.code(), Some(3));
+    assert_eq!(gnc(&["solve", "retrieval", "--nodes", "1", "--out", "s1"], &d).status.code(), Some(2));
+}

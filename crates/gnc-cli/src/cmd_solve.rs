@@ -104,7 +104,9 @@ pub fn run(args: &SolveArgs) -> i32 {
     if let Err(e) = lgl.validate() {
         return fail(args.json, &format!("bad argument: {e}"));
     }
-    let sol = match solve(&problem, lgl, SqpSettings::default()) {
+    // The differential form needs the objective-Hessian fallback on indefinite steps.
+    let sqp = SqpSettings { indefinite_fallback: lgl.form == Form::Differential, ..Default::default() };
+    let sol = match solve(&problem, lgl, sqp) {
         Ok(s) => s,
         Err(e) => return fail(args.json, &e.to_string()),
     };

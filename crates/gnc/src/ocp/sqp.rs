@@ -145,6 +145,11 @@ pub struct SqpSettings {
     /// iterate enter the QP, plus any bound a QP step would violate (added and the QP solved
     /// again, so the step is the full QP's). `None` keeps every bound row (default Some(0.5)).
     pub bound_screen: Option<f64>,
+    /// In the exact-Hessian phase, when the exact reduced Hessian needs convexifying, take
+    /// that step with the objective's Hessian instead (default false). Slower on problems
+    /// where the convexified exact step works (the integral-form retrieval: 26 instead of 11
+    /// iterations) but it is what makes the differential-form retrieval converge.
+    pub indefinite_fallback: bool,
 }
 
 impl Default for SqpSettings {
@@ -167,6 +172,7 @@ impl Default for SqpSettings {
             objective_hessian_start: true,
             exact_hessian_primal: 1e-3,
             bound_screen: Some(0.5),
+            indefinite_fallback: false,
         }
     }
 }
@@ -777,10 +783,25 @@ impl SqpSolver {
             }
             self.reduce_hessian();
             self.linear_term();
-            let Some(delta) = self.regularize(prox) else {
+            let Some((mut delta, mut convexified)) = self.regularize(prox) else {
                 report.status = Status::NumericalError;
                 break;
             };
+            if exact_phase && convexified && self.settings.indefinite_fallback {
+                // The exact reduced Hessian is indefinite here (not yet in the region of
+                // second-order sufficiency): take this step with the objective's Hessian.
+                self.zero_lambda.iter_mut().for_each(|v| *v = 0.0);
+                self.zero_mu.iter_mut().for_each(|v| *v = 0.0);
+                nlp.hess_values(&self.y, &self.w, &self.zero_lambda, &self.zero_mu, &mut self.blocks)?;
+                self.reduce_hessian();
+                self.linear_term();
+                let Some(r) = self.regularize(prox) else {
+                    report.status = Status::NumericalError;
+                    break;
+                };
+                (delta, convexified) = r;
+            }
+            let _ = convexified;
             // 3. The elastic QP.
             self.screen_bounds();
             let qp_iters = match self.solve_qp_screened(rho)? {
@@ -1119,11 +1140,13 @@ impl SqpSolver {
     }
 
     /// Add δI to H_r until a Cholesky factorisation (of H_r + tiny·I) succeeds; returns δ.
-    fn regularize(&mut self, prox: f64) -> Option<f64> {
+    fn regularize(&mut self, prox: f64) -> Option<(f64, bool)> {
         let nw = self.nf;
         let scale = (0..nw).fold(1.0f64, |m, i| m.max(self.hr[(i, i)].abs()));
         let tiny = 1e-12 * scale;
-        let mut delta = prox * scale;
+        let base = prox * scale;
+        let mut delta = base;
+        let mut convexified = false;
         loop {
             let mut t = self.hr.clone();
             for i in 0..nw {
@@ -1132,7 +1155,8 @@ impl SqpSolver {
             if t.cholesky().is_some() {
                 break;
             }
-            delta = if delta == 0.0 { 1e-8 * scale } else { delta * 4.0 };
+            convexified = true;
+            delta = if delta <= base { base + 1e-8 * scale } else { base + (delta - base) * 4.0 };
             if delta > self.settings.max_regularization {
                 return None;
             }
@@ -1142,7 +1166,7 @@ impl SqpSolver {
                 self.hr[(i, i)] += delta;
             }
         }
-        Some(delta)
+        Some((delta, convexified))
     }
 
     /// Fill and solve the elastic QP; returns the QP iterations, or `None` when clarabel failed.

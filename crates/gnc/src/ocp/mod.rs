@@ -23,9 +23,15 @@
 //! Lagrangian Hessians (dual numbers), the dynamics' linearisation eliminated in each QP
 //! through an orthonormal null-space basis (a condensed, well-scaled QP), QP subproblems solved
 //! by clarabel in an elastic form (ℓ1-penalised slacks on every other constraint, so every QP is
-//! feasible and an infeasible problem is detected), an ℓ1 merit function with backtracking and
-//! a second-order correction of the dynamics, Hessian regularisation to positive definiteness,
-//! and termination on scaled primal, dual and complementarity residuals.
+//! feasible and an infeasible problem is detected), bounds far from the iterate screened out
+//! of the QP (and re-added when a step would cross them), an ℓ1 merit function with
+//! backtracking and a QP-based second-order correction, Hessian regularisation to positive
+//! definiteness with an adaptive proximal term, and termination on scaled primal, dual and
+//! complementarity residuals ([`SqpSettings`] documents every tolerance).
+//!
+//! Warm starts: [`LglSolver::solve_warm`] resamples a previous solution on the current nodes
+//! (after [`LglSolver::set_horizon`] / [`LglSolver::set_initial_state`]) and reuses its
+//! multipliers.
 //!
 //! ```
 //! use gnc::ocp::{Ocp, LglSolver, LglSettings, SqpSettings, Status, OcpCost};

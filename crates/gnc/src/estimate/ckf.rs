@@ -8,10 +8,11 @@
 //! those groups directly (fixed sizes NX, NV, NY: no n_a-sized matrix is formed).
 
 use super::process::ProcessModel;
-use super::sqrt::{chol_update, cholesky_lower};
+use super::sigma::minus_mean;
+use super::sqrt::chol_update;
+use super::state::{Estimate, Moments};
 use super::{
-    EstimateError, Filter, UpdateReport, UpdateStatus, check_initial, check_predict, check_r, finite, gain,
-    sym,
+    EstimateError, Filter, UpdateReport, check_predict, check_r, covariance_form_accessors, finite, sym,
 };
 use crate::dynamics::{Dynamics, MeasurementModel};
 use nalgebra::{SMatrix, SVector};
@@ -83,17 +84,8 @@ impl<const NX: usize, const NV: usize> Propagated<NX, NV> {
     fn devs(
         &self,
     ) -> (SMatrix<f64, NX, NX>, SMatrix<f64, NX, NX>, SMatrix<f64, NX, NV>, SMatrix<f64, NX, NV>) {
-        let mut dp = self.xp;
-        let mut dm = self.xm;
-        let mut ep = self.vp;
-        let mut em = self.vm;
-        for mut col in dp.column_iter_mut().chain(dm.column_iter_mut()) {
-            col -= self.mean;
-        }
-        for mut col in ep.column_iter_mut().chain(em.column_iter_mut()) {
-            col -= self.mean;
-        }
-        (dp, dm, ep, em)
+        let m = &self.mean;
+        (minus_mean(&self.xp, m), minus_mean(&self.xm, m), minus_mean(&self.vp, m), minus_mean(&self.vm, m))
     }
 
     /// Predicted covariance (eq 44, in the equivalent deviation form Σ w (χ − x̂)(χ − x̂)ᵀ).
@@ -173,27 +165,46 @@ impl<const NX: usize, const NY: usize> Measured<NX, NY> {
 
     /// Deviations of the x-point images and of h(x̂).
     pub fn devs(&self) -> (SMatrix<f64, NY, NX>, SMatrix<f64, NY, NX>, SVector<f64, NY>) {
-        let mut dp = self.yp;
-        let mut dm = self.ym;
-        for mut col in dp.column_iter_mut().chain(dm.column_iter_mut()) {
-            col -= self.yhat;
-        }
-        (dp, dm, self.y0 - self.yhat)
+        (minus_mean(&self.yp, &self.yhat), minus_mean(&self.ym, &self.yhat), self.y0 - self.yhat)
     }
 
-    /// P_yy (eq 47; the w-points contribute 2NY·w·d₀d₀ᵀ + R) and P_xy (eq 48; the x-point
+    /// ŷ⁻, P_yy (eq 47; the w-points contribute 2NY·w·d₀d₀ᵀ + R) and P_xy (eq 48; the x-point
     /// deviations are ±c S e_i, the others zero).
-    pub fn moments(
-        &self,
-        s: &SMatrix<f64, NX, NX>,
-        r: &SMatrix<f64, NY, NY>,
-    ) -> (SMatrix<f64, NY, NY>, SMatrix<f64, NX, NY>) {
+    pub fn moments(&self, s: &SMatrix<f64, NX, NX>, r: &SMatrix<f64, NY, NY>) -> Moments<NX, NY> {
         let (dp, dm, d0) = self.devs();
         let pyy =
             (dp * dp.transpose() + dm * dm.transpose() + d0 * d0.transpose() * (2 * NY) as f64) * self.w + r;
         let pxy = s * (dp - dm).transpose() * (self.c * self.w);
-        (sym(&pyy), pxy)
+        Moments { yhat: self.yhat, pyy: sym(&pyy), pxy }
     }
+}
+
+/// h at the columns of `plus` and `minus` (the two halves of a cubature group), each pair's sum
+/// added to `sum`.
+fn measure_pairs<
+    H: MeasurementModel<NX, NU, NY>,
+    const NX: usize,
+    const NU: usize,
+    const NY: usize,
+    const C: usize,
+>(
+    h: &H,
+    t: f64,
+    plus: &SMatrix<f64, NX, C>,
+    minus: &SMatrix<f64, NX, C>,
+    u: &SVector<f64, NU>,
+    sum: &mut SVector<f64, NY>,
+) -> (SMatrix<f64, NY, C>, SMatrix<f64, NY, C>) {
+    let mut yp = SMatrix::<f64, NY, C>::zeros();
+    let mut ym = SMatrix::<f64, NY, C>::zeros();
+    for i in 0..C {
+        let a = h.h(t, &plus.column(i).into_owned(), u);
+        let b = h.h(t, &minus.column(i).into_owned(), u);
+        *sum += a + b;
+        yp.set_column(i, &a);
+        ym.set_column(i, &b);
+    }
+    (yp, ym)
 }
 
 /// The cubature Kalman filter with the noise augmented into the state (seed eqs 38–51).
@@ -205,10 +216,7 @@ impl<const NX: usize, const NY: usize> Measured<NX, NY> {
 #[derive(Clone, Debug)]
 pub struct Ckf<M, const NX: usize, const NU: usize, const NV: usize> {
     process: ProcessModel<M, NX, NU, NV>,
-    t: f64,
-    x: SVector<f64, NX>,
-    p: SMatrix<f64, NX, NX>,
-    rejected: u64,
+    est: Estimate<NX>,
 }
 
 impl<M: Dynamics<NX, NU>, const NX: usize, const NU: usize, const NV: usize> Ckf<M, NX, NU, NV> {
@@ -222,8 +230,7 @@ impl<M: Dynamics<NX, NU>, const NX: usize, const NU: usize, const NV: usize> Ckf
         x0: SVector<f64, NX>,
         p0: SMatrix<f64, NX, NX>,
     ) -> Result<Self, EstimateError> {
-        check_initial(t0, &x0, &p0)?;
-        Ok(Self { process, t: t0, x: x0, p: sym(&p0), rejected: 0 })
+        Ok(Self { process, est: Estimate::covariance_form(t0, x0, p0)? })
     }
 
     /// The process model.
@@ -235,7 +242,7 @@ impl<M: Dynamics<NX, NU>, const NX: usize, const NU: usize, const NV: usize> Ckf
     /// x_a = [x; v; w] (n_a = NX + NV + NY, P_a = blkdiag(P, Q_v, R)) is propagated through the
     /// RK4 process model (eqs 42–44), the propagated points through h (eqs 45–48), then the gain
     /// and the update (eqs 49–51). A non-finite `y` leaves the prediction in place, counts a
-    /// rejection and reports [`UpdateStatus::Rejected`].
+    /// rejection and reports [`UpdateStatus::Rejected`](super::UpdateStatus::Rejected).
     ///
     /// # Errors
     /// As [`Filter::predict`] and [`Filter::update`]; the filter is unchanged on error.
@@ -247,58 +254,29 @@ impl<M: Dynamics<NX, NU>, const NX: usize, const NU: usize, const NV: usize> Ckf
         y: &SVector<f64, NY>,
         r: &SMatrix<f64, NY, NY>,
     ) -> Result<UpdateReport<NY>, EstimateError> {
-        let dt = check_predict(self.t, t_to, u)?;
+        let dt = check_predict(self.est.t, t_to, u)?;
         check_r(r)?;
-        let s =
-            cholesky_lower(&self.p).ok_or(EstimateError::NotPositiveDefinite { what: "state covariance" })?;
+        let s = self.est.factor()?;
         let sq = if dt > 0.0 { self.process.noise_cov_root(dt) } else { SMatrix::zeros() };
-        let pr = Propagated::new(&self.process, self.t, dt, &self.x, &s, &sq, u, NY);
-        let p_minus = pr.cov();
-        if !finite(&pr.mean) || !finite(&p_minus) {
-            return Err(EstimateError::NonFinite { what: "predicted state" });
-        }
+        let pr = Propagated::new(&self.process, self.est.t, dt, &self.est.x, &s, &sq, u, NY);
+        // The step works on a copy, committed only when it succeeds.
+        let mut next = self.est;
+        next.predicted(t_to, pr.mean, pr.cov())?;
         if !finite(y) {
-            self.t = t_to;
-            self.x = pr.mean;
-            self.p = p_minus;
-            self.rejected += 1;
+            next.rejected += 1;
+            self.est = next;
             return Ok(UpdateReport::rejected());
         }
         // Eq 45: the propagated points through h; the w-points add ±c S_R e_j to h(F(x̂, 0)).
-        let tm = t_to;
         let mut sum = SVector::<f64, NY>::zeros();
-        let mut hp = SMatrix::<f64, NY, NX>::zeros();
-        let mut hm = SMatrix::<f64, NY, NX>::zeros();
-        let mut gp = SMatrix::<f64, NY, NV>::zeros();
-        let mut gm = SMatrix::<f64, NY, NV>::zeros();
-        for i in 0..NX {
-            let a = h.h(tm, &pr.xp.column(i).into_owned(), u);
-            let b = h.h(tm, &pr.xm.column(i).into_owned(), u);
-            sum += a + b;
-            hp.set_column(i, &a);
-            hm.set_column(i, &b);
-        }
-        for j in 0..NV {
-            let a = h.h(tm, &pr.vp.column(j).into_owned(), u);
-            let b = h.h(tm, &pr.vm.column(j).into_owned(), u);
-            sum += a + b;
-            gp.set_column(j, &a);
-            gm.set_column(j, &b);
-        }
-        let h0 = h.h(tm, &pr.f0, u);
+        let (hp, hm) = measure_pairs(h, t_to, &pr.xp, &pr.xm, u, &mut sum);
+        let (gp, gm) = measure_pairs(h, t_to, &pr.vp, &pr.vm, u, &mut sum);
+        let h0 = h.h(t_to, &pr.f0, u);
         sum += h0 * (2 * NY) as f64;
         let yhat = sum * pr.w; // eq 46
         let (xdp, xdm, xep, xem) = pr.devs();
-        let mut ydp = hp;
-        let mut ydm = hm;
-        let mut yep = gp;
-        let mut yem = gm;
-        for mut col in ydp.column_iter_mut().chain(ydm.column_iter_mut()) {
-            col -= yhat;
-        }
-        for mut col in yep.column_iter_mut().chain(yem.column_iter_mut()) {
-            col -= yhat;
-        }
+        let (ydp, ydm) = (minus_mean(&hp, &yhat), minus_mean(&hm, &yhat));
+        let (yep, yem) = (minus_mean(&gp, &yhat), minus_mean(&gm, &yhat));
         let d0x = pr.f0 - pr.mean;
         let d0y = h0 - yhat;
         let m0 = (2 * NY) as f64;
@@ -317,60 +295,23 @@ impl<M: Dynamics<NX, NU>, const NX: usize, const NU: usize, const NV: usize> Ckf
             + xem * yem.transpose()
             + d0x * d0y.transpose() * m0)
             * pr.w;
-        let innov = y - yhat;
-        let (k, nis) = gain(&pxy, &pyy, &innov)?; // eq 49
-        let x_new = pr.mean + k * innov; // eq 50
-        let p_new = sym(&(p_minus - k * pyy * k.transpose())); // eq 51
-        if !finite(&x_new) || !finite(&p_new) {
-            return Err(EstimateError::NonFinite { what: "updated state" });
-        }
-        self.t = t_to;
-        self.x = x_new;
-        self.p = p_new;
-        Ok(UpdateReport { status: UpdateStatus::Applied, innovation: innov, innovation_cov: pyy, nis })
+        let report = next.correct(y, &Moments { yhat, pyy, pxy })?; // eqs 49–51
+        self.est = next;
+        Ok(report)
     }
 }
 
 impl<M: Dynamics<NX, NU>, const NX: usize, const NU: usize, const NV: usize> Filter<NX, NU>
     for Ckf<M, NX, NU, NV>
 {
-    fn time(&self) -> f64 {
-        self.t
-    }
-    fn mean(&self) -> SVector<f64, NX> {
-        self.x
-    }
-    fn covariance(&self) -> SMatrix<f64, NX, NX> {
-        self.p
-    }
-    fn rejected(&self) -> u64 {
-        self.rejected
-    }
-    fn reset(&mut self, t: f64, x: SVector<f64, NX>, p: SMatrix<f64, NX, NX>) -> Result<(), EstimateError> {
-        check_initial(t, &x, &p)?;
-        self.t = t;
-        self.x = x;
-        self.p = sym(&p);
-        Ok(())
-    }
+    covariance_form_accessors!();
 
     fn predict(&mut self, t_to: f64, u: &SVector<f64, NU>) -> Result<(), EstimateError> {
-        let dt = check_predict(self.t, t_to, u)?;
-        if dt == 0.0 {
-            return Ok(());
-        }
-        let s =
-            cholesky_lower(&self.p).ok_or(EstimateError::NotPositiveDefinite { what: "state covariance" })?;
+        let Some(dt) = self.est.interval(t_to, u)? else { return Ok(()) };
+        let s = self.est.factor()?;
         let sq = self.process.noise_cov_root(dt);
-        let pr = Propagated::new(&self.process, self.t, dt, &self.x, &s, &sq, u, 0);
-        let p = pr.cov();
-        if !finite(&pr.mean) || !finite(&p) {
-            return Err(EstimateError::NonFinite { what: "predicted state" });
-        }
-        self.t = t_to;
-        self.x = pr.mean;
-        self.p = p;
-        Ok(())
+        let pr = Propagated::new(&self.process, self.est.t, dt, &self.est.x, &s, &sq, u, 0);
+        self.est.predicted(t_to, pr.mean, pr.cov())
     }
 
     fn update<H: MeasurementModel<NX, NU, NY>, const NY: usize>(
@@ -380,24 +321,11 @@ impl<M: Dynamics<NX, NU>, const NX: usize, const NU: usize, const NV: usize> Fil
         y: &SVector<f64, NY>,
         r: &SMatrix<f64, NY, NY>,
     ) -> Result<UpdateReport<NY>, EstimateError> {
-        check_r(r)?;
-        if !finite(y) {
-            self.rejected += 1;
+        if self.est.screen(r, y)?.is_none() {
             return Ok(UpdateReport::rejected());
         }
-        let s =
-            cholesky_lower(&self.p).ok_or(EstimateError::NotPositiveDefinite { what: "state covariance" })?;
-        let m = Measured::new(h, self.t, &self.x, &s, u);
-        let (pyy, pxy) = m.moments(&s, r);
-        let innov = y - m.yhat;
-        let (k, nis) = gain(&pxy, &pyy, &innov)?;
-        let x_new = self.x + k * innov;
-        let p_new = sym(&(self.p - k * pyy * k.transpose()));
-        if !finite(&x_new) || !finite(&p_new) {
-            return Err(EstimateError::NonFinite { what: "updated state" });
-        }
-        self.x = x_new;
-        self.p = p_new;
-        Ok(UpdateReport { status: UpdateStatus::Applied, innovation: innov, innovation_cov: pyy, nis })
+        let s = self.est.factor()?;
+        let m = Measured::new(h, self.est.t, &self.est.x, &s, u);
+        self.est.correct(y, &m.moments(&s, r))
     }
 }

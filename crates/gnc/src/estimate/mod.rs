@@ -67,8 +67,10 @@ mod ckf_additive;
 mod consistency;
 mod ekf;
 mod process;
+mod sigma;
 mod sqrt;
 mod srckf;
+mod state;
 mod ukf;
 
 pub use ckf::Ckf;
@@ -142,6 +144,14 @@ pub struct UpdateReport<const NY: usize> {
 }
 
 impl<const NY: usize> UpdateReport<NY> {
+    pub(crate) fn applied(
+        innovation: SVector<f64, NY>,
+        innovation_cov: SMatrix<f64, NY, NY>,
+        nis: f64,
+    ) -> Self {
+        Self { status: UpdateStatus::Applied, innovation, innovation_cov, nis }
+    }
+
     pub(crate) fn rejected() -> Self {
         Self {
             status: UpdateStatus::Rejected,
@@ -252,6 +262,35 @@ pub(crate) fn gain<const NX: usize, const NY: usize>(
     let nis = innov.dot(&ch.solve(innov));
     Ok((k, nis))
 }
+
+/// The [`Filter`] accessors and `reset` of a filter that keeps its covariance-form
+/// [`Estimate`](state::Estimate) in a field `est`.
+macro_rules! covariance_form_accessors {
+    () => {
+        fn time(&self) -> f64 {
+            self.est.t
+        }
+        fn mean(&self) -> ::nalgebra::SVector<f64, NX> {
+            self.est.x
+        }
+        fn covariance(&self) -> ::nalgebra::SMatrix<f64, NX, NX> {
+            self.est.cov
+        }
+        fn rejected(&self) -> u64 {
+            self.est.rejected
+        }
+        fn reset(
+            &mut self,
+            t: f64,
+            x: ::nalgebra::SVector<f64, NX>,
+            p: ::nalgebra::SMatrix<f64, NX, NX>,
+        ) -> Result<(), $crate::estimate::EstimateError> {
+            self.est.reset($crate::estimate::state::Estimate::covariance_form(t, x, p)?);
+            Ok(())
+        }
+    };
+}
+pub(crate) use covariance_form_accessors;
 
 /// True when every component is finite.
 #[inline]

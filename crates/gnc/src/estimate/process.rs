@@ -66,6 +66,13 @@ impl<M: Dynamics<NX, NU>, const NX: usize, const NU: usize, const NV: usize> Pro
         self.noise_psd / dt
     }
 
+    /// The additive-noise approximation of the state covariance the noise adds over `dt`:
+    /// Q_d = G Q_c Gᵀ Δt (first order in Δt).
+    pub(crate) fn additive_cov(&self, dt: f64) -> SMatrix<f64, NX, NX> {
+        let g = self.noise_input;
+        g * self.noise_psd * g.transpose() * dt
+    }
+
     /// A square root of [`noise_cov`](Self::noise_cov)`(dt)`.
     #[inline]
     pub fn noise_cov_root(&self, dt: f64) -> SMatrix<f64, NV, NV> {

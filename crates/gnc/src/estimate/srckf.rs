@@ -13,9 +13,8 @@
 use super::ckf::{Measured, Propagated};
 use super::process::ProcessModel;
 use super::sqrt::{chol_downdate, chol_update};
-use super::{
-    EstimateError, Filter, UpdateReport, UpdateStatus, check_initial, check_predict, check_r, finite,
-};
+use super::state::Estimate;
+use super::{EstimateError, Filter, UpdateReport};
 use crate::dynamics::{Dynamics, MeasurementModel};
 use nalgebra::{SMatrix, SVector};
 
@@ -33,10 +32,8 @@ pub enum SrUpdate {
 #[derive(Clone, Debug)]
 pub struct SrCkf<M, const NX: usize, const NU: usize, const NV: usize> {
     process: ProcessModel<M, NX, NU, NV>,
-    t: f64,
-    x: SVector<f64, NX>,
-    s: SMatrix<f64, NX, NX>,
-    rejected: u64,
+    /// Time, mean and the lower-triangular square root S of P (in `cov`).
+    est: Estimate<NX>,
     /// Measurement-update form (default [`SrUpdate::Joseph`]).
     pub update_form: SrUpdate,
 }
@@ -52,13 +49,12 @@ impl<M: Dynamics<NX, NU>, const NX: usize, const NU: usize, const NV: usize> SrC
         x0: SVector<f64, NX>,
         p0: SMatrix<f64, NX, NX>,
     ) -> Result<Self, EstimateError> {
-        let s = check_initial(t0, &x0, &p0)?;
-        Ok(Self { process, t: t0, x: x0, s, rejected: 0, update_form: SrUpdate::Joseph })
+        Ok(Self { process, est: Estimate::sqrt_form(t0, x0, p0)?, update_form: SrUpdate::Joseph })
     }
 
     /// The lower-triangular square root S of P (P = S Sᵀ).
     pub fn sqrt_covariance(&self) -> SMatrix<f64, NX, NX> {
-        self.s
+        self.est.cov
     }
 
     /// The process model.
@@ -71,39 +67,27 @@ impl<M: Dynamics<NX, NU>, const NX: usize, const NU: usize, const NV: usize> Fil
     for SrCkf<M, NX, NU, NV>
 {
     fn time(&self) -> f64 {
-        self.t
+        self.est.t
     }
     fn mean(&self) -> SVector<f64, NX> {
-        self.x
+        self.est.x
     }
     fn covariance(&self) -> SMatrix<f64, NX, NX> {
-        self.s * self.s.transpose()
+        self.est.cov * self.est.cov.transpose()
     }
     fn rejected(&self) -> u64 {
-        self.rejected
+        self.est.rejected
     }
     fn reset(&mut self, t: f64, x: SVector<f64, NX>, p: SMatrix<f64, NX, NX>) -> Result<(), EstimateError> {
-        self.s = check_initial(t, &x, &p)?;
-        self.t = t;
-        self.x = x;
+        self.est.reset(Estimate::sqrt_form(t, x, p)?);
         Ok(())
     }
 
     fn predict(&mut self, t_to: f64, u: &SVector<f64, NU>) -> Result<(), EstimateError> {
-        let dt = check_predict(self.t, t_to, u)?;
-        if dt == 0.0 {
-            return Ok(());
-        }
+        let Some(dt) = self.est.interval(t_to, u)? else { return Ok(()) };
         let sq = self.process.noise_cov_root(dt);
-        let pr = Propagated::new(&self.process, self.t, dt, &self.x, &self.s, &sq, u, 0);
-        let s = pr.sqrt_cov();
-        if !finite(&pr.mean) || !finite(&s) {
-            return Err(EstimateError::NonFinite { what: "predicted state" });
-        }
-        self.t = t_to;
-        self.x = pr.mean;
-        self.s = s;
-        Ok(())
+        let pr = Propagated::new(&self.process, self.est.t, dt, &self.est.x, &self.est.cov, &sq, u, 0);
+        self.est.predicted(t_to, pr.mean, pr.sqrt_cov())
     }
 
     fn update<H: MeasurementModel<NX, NU, NY>, const NY: usize>(
@@ -113,12 +97,9 @@ impl<M: Dynamics<NX, NU>, const NX: usize, const NU: usize, const NV: usize> Fil
         y: &SVector<f64, NY>,
         r: &SMatrix<f64, NY, NY>,
     ) -> Result<UpdateReport<NY>, EstimateError> {
-        let sr = check_r(r)?;
-        if !finite(y) {
-            self.rejected += 1;
-            return Ok(UpdateReport::rejected());
-        }
-        let m = Measured::new(h, self.t, &self.x, &self.s, u);
+        let Some(sr) = self.est.screen(r, y)? else { return Ok(UpdateReport::rejected()) };
+        let (x, s_minus) = (self.est.x, self.est.cov);
+        let m = Measured::new(h, self.est.t, &x, &s_minus, u);
         let (dp, dm, d0) = m.devs();
         let sw = m.w.sqrt();
         let s0 = sw * ((2 * NY) as f64).sqrt();
@@ -132,7 +113,7 @@ impl<M: Dynamics<NX, NU>, const NX: usize, const NU: usize, const NV: usize> Fil
         for j in 0..NY {
             chol_update(&mut syy, &mut sr.column(j).into_owned());
         }
-        let pxy = self.s * (dp - dm).transpose() * (m.c * m.w);
+        let pxy = s_minus * (dp - dm).transpose() * (m.c * m.w);
         let nd = EstimateError::NotPositiveDefinite { what: "innovation covariance" };
         let z = syy.solve_lower_triangular(&pxy.transpose()).ok_or(nd.clone())?;
         let kt = syy.tr_solve_lower_triangular(&z).ok_or(nd.clone())?;
@@ -144,7 +125,7 @@ impl<M: Dynamics<NX, NU>, const NX: usize, const NU: usize, const NV: usize> Fil
             SrUpdate::Joseph => {
                 let mut s = SMatrix::<f64, NX, NX>::zeros();
                 for i in 0..NX {
-                    let xi = self.s.column(i) * m.c;
+                    let xi = s_minus.column(i) * m.c;
                     chol_update(&mut s, &mut ((xi - k * dp.column(i)) * sw));
                     chol_update(&mut s, &mut ((-xi - k * dm.column(i)) * sw));
                 }
@@ -155,7 +136,7 @@ impl<M: Dynamics<NX, NU>, const NX: usize, const NU: usize, const NV: usize> Fil
                 s
             }
             SrUpdate::Downdate => {
-                let mut s = self.s;
+                let mut s = s_minus;
                 let ks = k * syy;
                 for j in 0..NY {
                     if !chol_downdate(&mut s, &mut ks.column(j).into_owned()) {
@@ -165,13 +146,7 @@ impl<M: Dynamics<NX, NU>, const NX: usize, const NU: usize, const NV: usize> Fil
                 s
             }
         };
-        let x_new = self.x + k * innov;
-        if !finite(&x_new) || !finite(&s_new) {
-            return Err(EstimateError::NonFinite { what: "updated state" });
-        }
-        self.x = x_new;
-        self.s = s_new;
         let pyy = syy * syy.transpose();
-        Ok(UpdateReport { status: UpdateStatus::Applied, innovation: innov, innovation_cov: pyy, nis })
+        self.est.updated(x + k * innov, s_new, UpdateReport::applied(innov, pyy, nis))
     }
 }

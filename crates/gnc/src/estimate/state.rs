@@ -33,6 +33,7 @@ pub(crate) struct Moments<const NX: usize, const NY: usize> {
 
 impl<const NX: usize> Estimate<NX> {
     /// A covariance-form estimate at (t, x̂, P), P symmetrised.
+    #[inline]
     pub fn covariance_form(
         t: f64,
         x: SVector<f64, NX>,
@@ -43,12 +44,14 @@ impl<const NX: usize> Estimate<NX> {
     }
 
     /// A square-root-form estimate at (t, x̂, P): `cov` holds the lower Cholesky factor of P.
+    #[inline]
     pub fn sqrt_form(t: f64, x: SVector<f64, NX>, p: SMatrix<f64, NX, NX>) -> Result<Self, EstimateError> {
         let s = check_initial(t, &x, &p)?;
         Ok(Self { t, x, cov: s, rejected: 0 })
     }
 
     /// Take the time, mean and second moment of `fresh`, keeping the rejection count.
+    #[inline]
     pub fn reset(&mut self, fresh: Self) {
         self.t = fresh.t;
         self.x = fresh.x;
@@ -56,11 +59,13 @@ impl<const NX: usize> Estimate<NX> {
     }
 
     /// The lower Cholesky factor of a covariance-form `cov`.
+    #[inline]
     pub fn factor(&self) -> Result<SMatrix<f64, NX, NX>, EstimateError> {
         cholesky_lower(&self.cov).ok_or(EstimateError::NotPositiveDefinite { what: "state covariance" })
     }
 
     /// The checked predict interval Δt to `t_to`; `None` when it is zero (nothing to do).
+    #[inline]
     pub fn interval<const NU: usize>(
         &self,
         t_to: f64,
@@ -71,6 +76,7 @@ impl<const NX: usize> Estimate<NX> {
     }
 
     /// Commit a prediction to `t` if its mean and second moment are finite.
+    #[inline]
     pub fn predicted(
         &mut self,
         t: f64,
@@ -88,6 +94,7 @@ impl<const NX: usize> Estimate<NX> {
 
     /// The front of every update: the lower square root of R, or `None` when the sample has a
     /// non-finite component (then it is counted as rejected and nothing else changes).
+    #[inline]
     pub fn screen<const NY: usize>(
         &mut self,
         r: &SMatrix<f64, NY, NY>,
@@ -102,6 +109,7 @@ impl<const NX: usize> Estimate<NX> {
     }
 
     /// Commit an update if its mean and second moment are finite, returning `report`.
+    #[inline]
     pub fn updated<const NY: usize>(
         &mut self,
         x: SVector<f64, NX>,
@@ -118,6 +126,7 @@ impl<const NX: usize> Estimate<NX> {
 
     /// The Kalman correction of a covariance-form estimate: ν = y − ŷ⁻, K = P_xy P_yy⁻¹,
     /// x̂⁺ = x̂ + K ν, P⁺ = P − K P_yy Kᵀ.
+    #[inline]
     pub fn correct<const NY: usize>(
         &mut self,
         y: &SVector<f64, NY>,

@@ -7,9 +7,9 @@
 //!
 //! ```
 //! use gnc::linear::zoh;
-//! use nalgebra::{Matrix1, Matrix1x1};
+//! use nalgebra::Matrix1;
 //! // ẋ = −x + u: Φ = e^{−T}, Γ = 1 − e^{−T}.
-//! let (phi, gamma) = zoh(&Matrix1::new(-1.0), &Matrix1x1::new(1.0), 0.5);
+//! let (phi, gamma) = zoh(&Matrix1::new(-1.0), &Matrix1::new(1.0), 0.5);
 //! assert!((phi[0] - (-0.5f64).exp()).abs() < 1e-14);
 //! assert!((gamma[0] - (1.0 - (-0.5f64).exp())).abs() < 1e-14);
 //! ```

@@ -5,9 +5,9 @@
 //!
 //! ```
 //! use gnc::control::lqr::dlqr;
-//! use nalgebra::{Matrix1, Matrix1x1};
+//! use nalgebra::Matrix1;
 //! // Scalar x⁺ = 2x + u, Q = R = 1: P solves P = 4P − 4P²/(1+P) + 1, i.e. P² − 4P − 1 = 0.
-//! let (k, p) = dlqr(&Matrix1::new(2.0), &Matrix1x1::new(1.0), &Matrix1::new(1.0), &Matrix1::new(1.0)).unwrap();
+//! let (k, p) = dlqr(&Matrix1::new(2.0), &Matrix1::new(1.0), &Matrix1::new(1.0), &Matrix1::new(1.0)).unwrap();
 //! assert!((p[0] - (2.0 + 5f64.sqrt())).abs() < 1e-12);
 //! assert!((2.0 - k[0]).abs() < 1.0); // closed loop stable
 //! ```

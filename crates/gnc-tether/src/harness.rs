@@ -1,7 +1,8 @@
 //! Adapters to the closed-loop harness [`gnc::sim::harness`]: the multibody truth as a
-//! [`Plant`], the three sensors of seed §3 as [`Sensor`]s, and any [`Filter`] on the 9-state
-//! rigid + GPS-error model ([`GpsAugmented`]) as an [`Estimator`] — so a controller (e.g. the
-//! real-time MPC) closes the seed's Fig. 7 loop with `gnc::sim::harness::simulate`.
+//! [`Plant`] and any [`Filter`] on the 9-state rigid + GPS-error model ([`GpsAugmented`]) as an
+//! [`Estimator`]; the three sensors of seed §3 are the [`Sensor`](gnc::sim::harness::Sensor)s of
+//! [`crate::sensors`]. A controller (e.g. the real-time MPC, or the open-loop reel schedule of
+//! [`crate::scenario`]) closes the seed's Fig. 7 loop with `gnc::sim::harness::simulate`.
 //!
 //! Units at this boundary are SI (s, m, N, rad); the filter works nondimensionally inside.
 
@@ -12,12 +13,12 @@ use crate::rigid::{LengthInput, RigidTether};
 use crate::sensors::GpsSettings;
 use gnc::config::InvalidField;
 use gnc::estimate::{EstimateError, Filter, ProcessModel, UpdateStatus};
-use gnc::rng::{Rng, normal};
-use gnc::sim::harness::{Estimator, Plant, Sensor, SimError, UpdateOutcome};
+use gnc::sim::harness::{Estimator, Plant, SimError, UpdateOutcome};
 use nalgebra::{Matrix1, Matrix3, SMatrix, SVector, Vector1, Vector3};
 
-/// Names of the signals [`MultibodyPlant`] exposes (its `state()`), in order.
-pub const PLANT_SIGNALS: [&str; 17] = [
+/// Names of the signals [`MultibodyPlant`] exposes (its `state()`), in order; [`signal`] holds
+/// the indices the sensors read.
+pub const PLANT_SIGNALS: [&str; 18] = [
     "nu_rad",
     "theta_rad",
     "theta_rate_rad_s",
@@ -35,7 +36,24 @@ pub const PLANT_SIGNALS: [&str; 17] = [
     "mother_x_m",
     "mother_y_m",
     "mother_z_m",
+    "beads",
 ];
+
+/// Indices into [`PLANT_SIGNALS`] (the plant's `state()` slice).
+pub mod signal {
+    /// True anomaly ν (rad).
+    pub const NU: usize = 0;
+    /// First of θ, θ̇, φ, φ̇, l, l̇ (rad, rad/s, rad, rad/s, m, m/s), in that order.
+    pub const THETA: usize = 1;
+    /// First of the tension vector components `tension_{x,y,z}_n` (N, orbital frame).
+    pub const TENSION_X: usize = 7;
+    /// Reel rate l̇₀ at the deployer (m/s).
+    pub const REEL_RATE: usize = 10;
+    /// First of the relative position components subsatellite − mother `rel_{x,y,z}_m` (m).
+    pub const RELATIVE_X: usize = 11;
+    /// Number of beads of the multibody tether (a count, as f64).
+    pub const BEADS: usize = 17;
+}
 
 /// The multibody tether as a harness plant with one input: the deployer command in the unit
 /// of its [`ReelMode`] (N, m/s or m/s²).
@@ -79,6 +97,7 @@ impl MultibodyPlant {
             pos[0].x,
             pos[0].y,
             pos[0].z,
+            m.beads() as f64,
         ];
         self.exposed.copy_from_slice(&v);
     }
@@ -103,111 +122,6 @@ impl Plant for MultibodyPlant {
         self.model.advance(t1, cmd).map_err(|e| SimError::Plant { t: t1, reason: e.to_string() })?;
         self.refresh();
         Ok(())
-    }
-}
-
-/// The deployer tension vector (N, orbital frame) plus white noise σ per axis (seed eq 35).
-pub struct TensionSensor {
-    /// Noise σ (N).
-    pub sigma_n: f64,
-    /// Sample time (s).
-    pub sample_time_s: f64,
-}
-
-impl Sensor for TensionSensor {
-    fn name(&self) -> &str {
-        "tension"
-    }
-    fn ny(&self) -> usize {
-        3
-    }
-    fn sample_time(&self) -> f64 {
-        self.sample_time_s
-    }
-    fn measure(&mut self, _t: f64, plant: &[f64], rng: &mut Rng, y: &mut [f64]) {
-        for j in 0..3 {
-            y[j] = plant[7 + j] + self.sigma_n * normal(rng);
-        }
-    }
-}
-
-/// The reel rate (m/s) plus white noise (seed eq 36).
-pub struct ReelRateSensor {
-    /// Noise σ (m/s).
-    pub sigma_m_s: f64,
-    /// Sample time (s).
-    pub sample_time_s: f64,
-}
-
-impl Sensor for ReelRateSensor {
-    fn name(&self) -> &str {
-        "reel_rate"
-    }
-    fn ny(&self) -> usize {
-        1
-    }
-    fn sample_time(&self) -> f64 {
-        self.sample_time_s
-    }
-    fn measure(&mut self, _t: f64, plant: &[f64], rng: &mut Rng, y: &mut [f64]) {
-        y[0] = plant[10] + self.sigma_m_s * normal(rng);
-    }
-}
-
-/// GPS of both bodies with Gauss–Markov errors (seed eq 37), reported as the relative position
-/// subsatellite − mother (m).
-pub struct GpsSensor {
-    settings: GpsSettings,
-    delta: [Vector3<f64>; 2],
-    last: Option<f64>,
-}
-
-impl GpsSensor {
-    /// A sensor with these settings.
-    ///
-    /// # Errors
-    /// Invalid settings (keys `gps.*`).
-    pub fn new(settings: GpsSettings) -> Result<Self, InvalidField> {
-        settings.validate().map_err(|e| e.within("gps"))?;
-        Ok(Self { settings, delta: [Vector3::zeros(); 2], last: None })
-    }
-}
-
-impl Sensor for GpsSensor {
-    fn name(&self) -> &str {
-        "gps"
-    }
-    fn ny(&self) -> usize {
-        3
-    }
-    fn sample_time(&self) -> f64 {
-        1.0 / self.settings.rate_hz
-    }
-    fn measure(&mut self, t: f64, plant: &[f64], rng: &mut Rng, y: &mut [f64]) {
-        let mut draw = |s: f64| Vector3::new(normal(rng), normal(rng), normal(rng)) * s;
-        match self.last {
-            None => {
-                let s0 = if self.settings.tau_s.is_finite() {
-                    (0.5 * self.settings.gm_psd_m2_s * self.settings.tau_s).sqrt()
-                } else {
-                    0.0
-                };
-                self.delta = [draw(s0), draw(s0)];
-            }
-            Some(t0) => {
-                let (a, var) = self.settings.gm_step(t - t0);
-                let sd = var.sqrt();
-                for d in &mut self.delta {
-                    *d = *d * a + draw(sd);
-                }
-            }
-        }
-        self.last = Some(t);
-        let ws = self.settings.white_sigma_m;
-        let e = self.delta[1] - self.delta[0] + draw(ws) - draw(ws);
-        for j in 0..3 {
-            y[j] = plant[11 + j] + e[j];
-        }
     }
 }
 
@@ -281,7 +195,8 @@ pub fn to_si(p: &TetherParams, nu: f64, x: &SVector<f64, 9>) -> SVector<f64, 9> 
     })
 }
 
-fn nu_dot(p: &TetherParams, nu: f64) -> f64 {
+/// The orbit's true-anomaly rate ν̇ = n_p (1 + e cos ν)² (rad/s) at true anomaly `nu` (rad).
+pub fn nu_dot(p: &TetherParams, nu: f64) -> f64 {
     p.rate_scale_rad_s() * (1.0 + p.eccentricity * nu.cos()).powi(2)
 }
 
@@ -300,6 +215,7 @@ pub struct TetherEstimator<F> {
     u: Vector3<f64>,
     est: Vec<f64>,
     sd: Vec<f64>,
+    last_nis: Option<f64>,
 }
 
 impl<F: Filter<9, 3>> TetherEstimator<F> {
@@ -333,6 +249,7 @@ impl<F: Filter<9, 3>> TetherEstimator<F> {
             u: Vector3::zeros(),
             est: vec![0.0; 9],
             sd: vec![0.0; 9],
+            last_nis: None,
         };
         e.refresh();
         Ok(e)
@@ -345,6 +262,12 @@ impl<F: Filter<9, 3>> TetherEstimator<F> {
         let sd = to_si(&self.params, nu, &SVector::<f64, 9>::from_fn(|i, _| p[(i, i)].max(0.0).sqrt()));
         self.est.copy_from_slice(x.as_slice());
         self.sd.copy_from_slice(sd.as_slice());
+    }
+
+    /// The normalised innovation squared of the latest update (0 for a rejected measurement;
+    /// `None` before the first): χ²(ny) when the filter is consistent.
+    pub fn last_nis(&self) -> Option<f64> {
+        self.last_nis
     }
 
     fn est_err(t: f64, e: EstimateError) -> SimError {
@@ -402,21 +325,26 @@ impl<F: Filter<9, 3>> Estimator for TetherEstimator<F> {
         let rep = match sensor {
             0 => {
                 let v = Vector3::new(y[0], y[1], y[2]) / p.tension_scale_n();
-                self.filter.update(&self.tension_model, &self.u, &v, &self.r_tension).map(|r| r.status)
+                self.filter
+                    .update(&self.tension_model, &self.u, &v, &self.r_tension)
+                    .map(|r| (r.status, r.nis))
             }
             1 => {
                 let r = Matrix1::new((self.sigma_reel_m_s / (lr * nud)).powi(2));
-                self.filter.update(&ReelRate, &self.u, &Vector1::new(y[0] / (lr * nud)), &r).map(|r| r.status)
+                let v = Vector1::new(y[0] / (lr * nud));
+                self.filter.update(&ReelRate, &self.u, &v, &r).map(|r| (r.status, r.nis))
             }
             2 => {
                 let v = Vector3::new(y[0], y[1], y[2]) / lr;
-                self.filter.update(&GpsRelative, &self.u, &v, &self.r_gps).map(|r| r.status)
+                self.filter.update(&GpsRelative, &self.u, &v, &self.r_gps).map(|r| (r.status, r.nis))
             }
             _ => return Err(SimError::Config(format!("tether estimator has no sensor {sensor}"))),
         }
         .map_err(|err| Self::est_err(t, err))?;
+        let (status, nis) = rep;
+        self.last_nis = Some(nis);
         self.refresh();
-        Ok(if rep == UpdateStatus::Applied { UpdateOutcome::Accepted } else { UpdateOutcome::Rejected })
+        Ok(if status == UpdateStatus::Applied { UpdateOutcome::Accepted } else { UpdateOutcome::Rejected })
     }
 }
 
@@ -438,6 +366,18 @@ mod tests {
         assert!((d - nu_dot(&p, true_anomaly(&p, t))).abs() < 1e-9 * d);
         let c = TetherParams::default();
         assert_eq!(true_anomaly(&c, 100.0), c.mean_motion_rad_s() * 100.0);
+    }
+
+    #[test]
+    fn signal_indices_name_the_plant_signals() {
+        assert_eq!(PLANT_SIGNALS[signal::NU], "nu_rad");
+        assert_eq!(PLANT_SIGNALS[signal::THETA..signal::THETA + 6], PLANT_SIGNALS[1..7]);
+        assert_eq!(PLANT_SIGNALS[signal::THETA], "theta_rad");
+        assert_eq!(PLANT_SIGNALS[signal::THETA + 5], "length_rate_m_s");
+        assert_eq!(PLANT_SIGNALS[signal::TENSION_X], "tension_x_n");
+        assert_eq!(PLANT_SIGNALS[signal::REEL_RATE], "reel_rate_m_s");
+        assert_eq!(PLANT_SIGNALS[signal::RELATIVE_X], "rel_x_m");
+        assert_eq!(PLANT_SIGNALS[signal::BEADS], "beads");
     }
 
     #[test]

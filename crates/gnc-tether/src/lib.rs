@@ -9,11 +9,12 @@
 //!   (tension, reel-rate or reel-acceleration input) and its time-domain form.
 //! - [`multibody`]: the lumped-mass elastic tether, the truth plant (adaptive Dormand–Prince,
 //!   slack events, bead insertion and removal).
-//! - [`sensors`]: deployer tension vector, reel rate, GPS with Gauss–Markov errors.
+//! - [`sensors`]: deployer tension vector, reel rate, GPS with Gauss–Markov errors, as sensor
+//!   blocks of `gnc::sim::harness`.
 //! - [`estimation`]: measurement and process models for the filters of `gnc::estimate`.
-//! - [`harness`]: the plant, sensors and estimator as blocks of `gnc::sim::harness` (the
-//!   seed's Fig. 7 closed loop).
-//! - [`scenario`]: the `tether-estimation` scenario; [`plot`]: a small SVG line-plot writer.
+//! - [`harness`]: the plant and the estimator as blocks of `gnc::sim::harness` (the seed's
+//!   Fig. 7 closed loop).
+//! - [`scenario`]: the `tether-estimation` scenario (run on the harness); [`plot`]: a small SVG line-plot writer.
 //! - [`bench`](mod@bench): the estimator figures of `gnc bench`; the retrieval benchmark of the seed's
 //!   section 5.4 lives in `retrieval` and `bench_ocp`.
 #![deny(missing_docs)]

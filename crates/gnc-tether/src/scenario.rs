@@ -3,6 +3,17 @@
 //! default) on the 3D rigid model with the GPS error states; CSV logs of truth, estimate,
 //! error and ±3σ, NIS per sensor, and SVG plots.
 //!
+//! The loop is the closed-loop harness [`gnc::sim::harness::simulate`] wiring
+//! [`MultibodyPlant`], the sensors [`TensionSensor`], [`ReelRateSensor`], [`GpsSensor`] (sensor
+//! numbers 0, 1, 2; each draws from `gnc::rng::stream(seed, name)`) and [`TetherEstimator`].
+//! The controller is open loop: it samples the [`ReelProfile`] at the tension sensor's period
+//! and the plant holds that reel rate in between. The log (`estimate.csv`) is written at the
+//! same period, after the measurements of that instant; `innovations.csv` has one row per
+//! measurement (sensor number, NIS, 1 if applied); `tension.csv` one row per tension sample.
+//! The summary's counts include the harness's counters (`measurements_rejected`, also as
+//! `rejected_measurements`, `measurements_dropped`, `controller_fallbacks`, `controller_calls`)
+//! and the plant's (bead insertions/removals, slack events, integrator steps).
+//!
 //! ```toml
 //! name = "tether-estimation"
 //! seed = 1
@@ -11,17 +22,21 @@
 //! reel = { kind = "constant_rate", rate_m_s = -2.0 }
 //! ```
 
-use crate::estimation::{GpsRelative, ReelRate, TensionVector};
+use crate::harness::{MultibodyPlant, PLANT_SIGNALS, TetherEstimator, nu_dot, signal, to_nondim};
 use crate::multibody::{InitialState, Multibody, MultibodySettings, ReelCommand, ReelMode};
 use crate::params::TetherParams;
 use crate::plot::{LinePlot, Series};
-use crate::rigid::{LengthInput, RigidTether};
-use crate::sensors::{GpsSettings, Sample, Sensors, WhiteSensorSettings};
+use crate::rigid::LengthInput;
+use crate::sensors::{GpsSensor, GpsSettings, ReelRateSensor, TensionSensor, WhiteSensorSettings};
 use gnc::config::{InvalidField, check};
-use gnc::estimate::{Ckf, CkfAdditive, Ekf, Filter, SrCkf, Ukf, UkfSettings, UpdateStatus, nees};
-use gnc::rng::{normal, stream};
+use gnc::estimate::{Ckf, CkfAdditive, Ekf, Filter, SrCkf, Ukf, UkfSettings, nees};
+use gnc::rng::{Rng, normal, stream};
+use gnc::sim::harness::{
+    Actuator, ComputeDelay, Controller, Estimator, Fault, Plant, Sensor, SimError, SimSettings,
+    UpdateOutcome, simulate,
+};
 use gnc::sim::output::{OutputSet, RunSummary, TimeSeries};
-use nalgebra::{Matrix1, Matrix3, SMatrix, SVector, Vector1, Vector3};
+use nalgebra::{SMatrix, SVector, Vector3};
 use serde::Deserialize;
 
 /// The deployer's reel-rate profile (the truth plant runs in reel-rate mode).
@@ -146,8 +161,8 @@ pub struct TetherEstimation {
     pub gps: GpsSettings,
     /// Filter.
     pub filter: FilterSettings,
-    /// Inject a non-finite value into every n-th tension sample (a sensor glitch the filter
-    /// must reject; default 0 = none).
+    /// Make every n-th tension sample non-finite (a sensor glitch the filter must reject,
+    /// injected as the harness's [`Fault::SensorNonFinite`] around that sample; default 0 = none).
     pub nan_every: u32,
 }
 
@@ -166,6 +181,110 @@ impl Default for TetherEstimation {
             nan_every: 0,
         }
     }
+}
+
+/// The open-loop reel schedule as the harness's controller: at each sample it outputs the
+/// profile's nominal reel rate l̇₀(t) (m/s), ignoring the estimate (no feedback); the plant
+/// holds it until the next sample (zero-order hold).
+struct ReelSchedule {
+    profile: ReelProfile,
+    l0: f64,
+    n: f64,
+    period: f64,
+}
+
+impl Controller for ReelSchedule {
+    fn nu(&self) -> usize {
+        1
+    }
+    fn sample_time(&self) -> f64 {
+        self.period
+    }
+    fn compute(&mut self, t: f64, _estimate: &[f64], u: &mut [f64]) -> Result<(), String> {
+        u[0] = self.profile.at(t, self.l0, self.n).0;
+        Ok(())
+    }
+}
+
+/// The GPS sensor, recording after each sample the truth of the filter's GPS-error states
+/// (t s, δ_sub − δ_mother m).
+struct GpsTruth<'a> {
+    gps: GpsSensor,
+    errors: &'a mut Vec<(f64, Vector3<f64>)>,
+}
+
+impl Sensor for GpsTruth<'_> {
+    fn name(&self) -> &str {
+        self.gps.name()
+    }
+    fn ny(&self) -> usize {
+        self.gps.ny()
+    }
+    fn sample_time(&self) -> f64 {
+        self.gps.sample_time()
+    }
+    fn measure(&mut self, t: f64, plant: &[f64], rng: &mut Rng, y: &mut [f64]) {
+        self.gps.measure(t, plant, rng, y);
+        self.errors.push((t, self.gps.relative_error()));
+    }
+}
+
+/// The filter's (nondimensional) mean and covariance after the last operation at time `t` (s).
+struct Posterior {
+    t: f64,
+    mean: SVector<f64, 9>,
+    cov: SMatrix<f64, 9, 9>,
+}
+
+/// The tether estimator, recording its posterior at each operation time (for the NEES against
+/// the truth) and each update's innovation row [t, sensor, NIS, applied].
+struct Recorder<F> {
+    inner: TetherEstimator<F>,
+    posteriors: Vec<Posterior>,
+    innovations: Vec<[f64; 4]>,
+}
+
+impl<F: Filter<9, 3>> Recorder<F> {
+    fn snap(&mut self, t: f64) {
+        let post = Posterior { t, mean: self.inner.filter.mean(), cov: self.inner.filter.covariance() };
+        match self.posteriors.last_mut() {
+            Some(last) if last.t == t => *last = post,
+            _ => self.posteriors.push(post),
+        }
+    }
+}
+
+impl<F: Filter<9, 3>> Estimator for Recorder<F> {
+    fn names(&self) -> Vec<String> {
+        self.inner.names()
+    }
+    fn estimate(&self) -> &[f64] {
+        self.inner.estimate()
+    }
+    fn std_dev(&self) -> Option<&[f64]> {
+        self.inner.std_dev()
+    }
+    fn predict(&mut self, t: f64, u: &[f64]) -> Result<(), SimError> {
+        self.inner.predict(t, u)?;
+        self.snap(t);
+        Ok(())
+    }
+    fn update(&mut self, t: f64, sensor: usize, y: &[f64]) -> Result<UpdateOutcome, SimError> {
+        let outcome = self.inner.update(t, sensor, y)?;
+        let applied = f64::from(u8::from(outcome == UpdateOutcome::Accepted));
+        self.innovations.push([t, sensor as f64, self.inner.last_nis().unwrap_or(0.0), applied]);
+        self.snap(t);
+        Ok(outcome)
+    }
+}
+
+/// The SI truth of the estimator's state [θ, θ̇, φ, φ̇, l, l̇, δ] from the plant's signals and the
+/// GPS error `d` (m).
+fn truth_si(signals: &[f64], d: &Vector3<f64>) -> SVector<f64, 9> {
+    let mut x = SVector::<f64, 9>::zeros();
+    x.fixed_rows_mut::<6>(0).copy_from_slice(&signals[signal::THETA..signal::THETA + 6]);
+    x.fixed_rows_mut::<3>(6).copy_from(d);
+    x
 }
 
 const STATES: [&str; 9] =
@@ -276,10 +395,7 @@ impl TetherEstimation {
     ) -> Result<(RunSummary, OutputSet), Box<dyn std::error::Error + Send + Sync>> {
         let p = &self.params;
         let n = p.mean_motion_rad_s();
-        let np = p.rate_scale_rad_s();
         let lr = p.l_ref_m;
-        let ts = p.tension_scale_n();
-        let rigid = RigidTether::new(p, LengthInput::ReelAcceleration)?;
         let l0 = self.initial.length_m;
         let (ld0, _) = self.reel.at(0.0, l0, n);
         // Start at the libration quasi-equilibrium's rates (θ̇ = φ̇ = 0), length moving with the reel.
@@ -292,31 +408,15 @@ impl TetherEstimation {
             length: l0,
             length_dot: ld0,
         };
-        let mut mb = Multibody::new(p, &self.multibody, &init, ReelCommand::ReelRate(ld0))
+        let mb = Multibody::new(p, &self.multibody, &init, ReelCommand::ReelRate(ld0))
             .map_err(|e| e.within("multibody"))?;
-        let mut sensors = Sensors::new(&self.tension, &self.reel_rate, &self.gps, seed)?;
+        let mut plant = MultibodyPlant::new(mb, ReelMode::ReelRate);
         let t_end = self.duration_orbits * p.period_s();
-        let nud_of = |nu: f64| np * (1.0 + p.eccentricity * nu.cos()).powi(2);
-        let truth = |mb: &Multibody, sensors: &Sensors| -> SVector<f64, 9> {
-            let (th, ph, l) = mb.libration();
-            let (thd, phd, ld) = mb.libration_rates();
-            let nud = nud_of(mb.true_anomaly());
-            let d = sensors.gps_relative_error() / lr;
-            SVector::<f64, 9>::from_column_slice(&[
-                th,
-                thd / nud,
-                ph,
-                phd / nud,
-                l / lr,
-                ld / (lr * nud),
-                d.x,
-                d.y,
-                d.z,
-            ])
-        };
-        // Initial estimate: truth + a draw from N(0, P0).
+        // Initial estimate: truth + a draw from N(0, P0) for the libration and length states;
+        // the GPS-error states start at their prior mean 0 (the truth is a draw from the
+        // stationary prior of σ √(qτ), made by the GPS sensor at its first sample).
         let f = &self.filter;
-        let nud0 = nud_of(0.0);
+        let nud0 = nu_dot(p, 0.0);
         let s_gps = if self.gps.tau_s.is_finite() {
             (self.gps.gm_psd_m2_s * self.gps.tau_s).sqrt() / lr
         } else {
@@ -335,15 +435,58 @@ impl TetherEstimation {
         ]);
         let p0 = SMatrix::<f64, 9, 9>::from_diagonal(&sig0.component_mul(&sig0));
         let mut rng = stream(seed, "filter.initial_error");
-        let x_true0 = truth(&mb, &sensors);
-        let x_hat0 = x_true0 + SVector::<f64, 9>::from_fn(|i, _| sig0[i] * normal(&mut rng));
-        let mut filter = make(x_hat0, p0)?;
-        // Noise covariances, nondimensional.
-        let r_t = Matrix3::identity()
-            * ((self.tension.sigma.powi(2) + self.filter.tension_model_sigma_n.powi(2)) / (ts * ts));
-        let r_gps = Matrix3::identity() * (2.0 * self.gps.white_sigma_m.powi(2) / (lr * lr));
-        let tension_model = TensionVector { rigid };
-        // Logs.
+        let mut x_hat0 = to_nondim(p, 0.0, &truth_si(plant.state(), &Vector3::zeros()));
+        for i in 0..6 {
+            x_hat0[i] += sig0[i] * normal(&mut rng);
+        }
+        let tension_sigma = self.tension.sigma.hypot(self.filter.tension_model_sigma_n);
+        let estimator = TetherEstimator::new(
+            make(x_hat0, p0)?,
+            p,
+            ReelMode::ReelRate,
+            tension_sigma,
+            self.reel_rate.sigma,
+            self.gps.white_sigma_m,
+        )?;
+        let mut recorder = Recorder { inner: estimator, posteriors: Vec::new(), innovations: Vec::new() };
+        // The loop is logged (and the reel schedule sampled) at the tension sensor's period.
+        let period = 1.0 / self.tension.rate_hz;
+        let mut schedule = ReelSchedule { profile: self.reel, l0, n, period };
+        let mut faults = Vec::new();
+        if self.nan_every > 0 {
+            // Every n-th tension sample (k = n−1, 2n−1, … from t = 0) reads NaN.
+            let every = u64::from(self.nan_every);
+            let mut k = every - 1;
+            while k as f64 * period <= t_end {
+                let tk = k as f64 * period;
+                faults.push(Fault::SensorNonFinite {
+                    sensor: 0,
+                    from: tk - 0.5 * period,
+                    to: tk + 0.5 * period,
+                });
+                k += every;
+            }
+        }
+        let settings = SimSettings {
+            t_end,
+            log_period: period,
+            delay: ComputeDelay::None,
+            seed,
+            u0: vec![ld0],
+            actuator: Actuator::default(),
+            faults,
+        };
+        let mut gps_errors = Vec::new();
+        let res = {
+            let mut sensors: Vec<Box<dyn Sensor + '_>> = vec![
+                Box::new(TensionSensor::new(&self.tension).map_err(|e| e.within("tension"))?),
+                Box::new(ReelRateSensor::new(&self.reel_rate).map_err(|e| e.within("reel_rate"))?),
+                Box::new(GpsTruth { gps: GpsSensor::new(self.gps)?, errors: &mut gps_errors }),
+            ];
+            simulate(&mut plant, &mut sensors, &mut recorder, &mut schedule, &settings)?
+        };
+        // Logs: truth from the plant's log and the GPS sensor, estimate and covariance from the
+        // filter's record, both at the harness's log times.
         let mut cols = vec!["t_s".to_string(), "nu_rad".to_string()];
         for s in STATES {
             for suffix in ["true", "est", "err", "3sigma"] {
@@ -352,72 +495,33 @@ impl TetherEstimation {
         }
         cols.push("nees".into());
         let mut log = TimeSeries::new(cols);
-        let mut innov = TimeSeries::new(["t_s", "sensor", "nis", "applied"]);
-        let mut tension_log = TimeSeries::new(["t_s", "tension_true_n", "tension_measured_n", "beads"]);
-        let (mut n_t, mut n_r, mut n_g, mut nees_sum, mut rows, mut in3) =
-            (0u64, 0u64, 0u64, 0.0, 0u64, 0u64);
-        let mut tension_count = 0u32;
-        loop {
-            let t = sensors.next_time();
-            if t > t_end + 1e-9 {
-                break;
+        let (mut nees_sum, mut rows, mut in3) = (0.0, 0u64, 0u64);
+        let names = res.log.names();
+        let first_signal =
+            names.iter().position(|c| c == PLANT_SIGNALS[0]).ok_or("plant signals not logged")?;
+        let (mut jg, mut jp) = (0usize, 0usize);
+        let mut row = Vec::with_capacity(log.names().len());
+        for i in 0..res.log.len() {
+            let r = res.log.row(i);
+            let t = r[0];
+            let signals = &r[first_signal..first_signal + PLANT_SIGNALS.len()];
+            let nu = signals[signal::NU];
+            let nud = nu_dot(p, nu);
+            let tol = 1e-9 * t.abs().max(1.0);
+            while jg + 1 < gps_errors.len() && gps_errors[jg + 1].0 <= t + tol {
+                jg += 1;
             }
-            let (ld, ldd) = self.reel.at(mb.time(), l0, n);
-            mb.advance(t, ReelCommand::ReelRate(ld))?;
-            let nu = mb.true_anomaly();
-            let nud = nud_of(nu);
-            let nudd = -2.0 * np * p.eccentricity * nu.sin() * (1.0 + p.eccentricity * nu.cos()) * nud;
-            // Nominal Λ'' from the profile: (l̈ − (ν̈/ν̇) l̇)/(L ν̇²).
-            let u = Vector3::new((ldd - nudd / nud * ld) / (lr * nud * nud), 0.0, 0.0);
-            filter.predict(nu, &u)?;
-            for s in sensors.sample(&mb, mb.reel_rate()) {
-                match s {
-                    Sample::Tension(v) => {
-                        tension_count += 1;
-                        let mut y = v / ts;
-                        if self.nan_every > 0 && tension_count.is_multiple_of(self.nan_every) {
-                            y[1] = f64::NAN;
-                        }
-                        let rep = filter.update(&tension_model, &u, &y, &r_t)?;
-                        n_t += 1;
-                        innov.push(&[
-                            t,
-                            0.0,
-                            rep.nis,
-                            f64::from(u8::from(rep.status == UpdateStatus::Applied)),
-                        ]);
-                        tension_log.push(&[t, mb.tension_vector().norm(), v.norm(), mb.beads() as f64]);
-                    }
-                    Sample::ReelRate(r) => {
-                        let y = Vector1::new(r / (lr * nud));
-                        let rr = Matrix1::new((self.reel_rate.sigma / (lr * nud)).powi(2));
-                        let rep = filter.update(&ReelRate, &u, &y, &rr)?;
-                        n_r += 1;
-                        innov.push(&[
-                            t,
-                            1.0,
-                            rep.nis,
-                            f64::from(u8::from(rep.status == UpdateStatus::Applied)),
-                        ]);
-                    }
-                    Sample::Gps(rel) => {
-                        let rep = filter.update(&GpsRelative, &u, &(rel / lr), &r_gps)?;
-                        n_g += 1;
-                        innov.push(&[
-                            t,
-                            2.0,
-                            rep.nis,
-                            f64::from(u8::from(rep.status == UpdateStatus::Applied)),
-                        ]);
-                    }
-                }
+            let d = gps_errors.get(jg).filter(|e| e.0 <= t + tol).map_or(Vector3::zeros(), |e| e.1);
+            while jp + 1 < recorder.posteriors.len() && recorder.posteriors[jp + 1].t <= t + tol {
+                jp += 1;
             }
-            let xt = truth(&mb, &sensors);
-            let xe = filter.mean();
-            let pc = filter.covariance();
+            let post = recorder.posteriors.get(jp).ok_or("no estimate recorded")?;
+            let xt = to_nondim(p, nu, &truth_si(signals, &d));
+            let (xe, pc) = (&post.mean, &post.cov);
             let err = xe - xt;
-            let ne = nees(&err, &pc).unwrap_or(f64::NAN);
-            let mut row = vec![t, nu];
+            let ne = nees(&err, pc).unwrap_or(f64::NAN);
+            row.clear();
+            row.extend_from_slice(&[t, nu]);
             // Dimensional logging: lengths in m, length rate in m/s, GPS in m; rates per rad.
             for i in 0..9 {
                 let scale = match i {
@@ -436,6 +540,26 @@ impl TetherEstimation {
                 in3 += 1;
             }
         }
+        let mut innov = TimeSeries::new(["t_s", "sensor", "nis", "applied"]);
+        for v in &recorder.innovations {
+            innov.push(v);
+        }
+        // Tension: each sample against the truth logged at the same time.
+        let mut tension_log = TimeSeries::new(["t_s", "tension_true_n", "tension_measured_n", "beads"]);
+        let meas = &res.measurements[0];
+        let mut jl = 0usize;
+        for i in 0..meas.len() {
+            let m = meas.row(i);
+            let tol = 1e-9 * m[0].abs().max(1.0);
+            while jl + 1 < res.log.len() && res.log.row(jl + 1)[0] <= m[0] + tol {
+                jl += 1;
+            }
+            let s = &res.log.row(jl)[first_signal..first_signal + PLANT_SIGNALS.len()];
+            let tv = Vector3::from_column_slice(&s[signal::TENSION_X..signal::TENSION_X + 3]);
+            let measured = Vector3::new(m[1], m[2], m[3]);
+            tension_log.push(&[m[0], tv.norm(), measured.norm(), s[signal::BEADS]]);
+        }
+        let mb = &plant.model;
         // Summary.
         let col = |s: &str| log.column(s).unwrap_or_default();
         let rms = |s: &str| {
@@ -457,10 +581,13 @@ impl TetherEstimation {
         m.insert("final_length_m".into(), mb.libration().2);
         let c = &mut summary.counts;
         let mc = mb.counts();
-        c.insert("rejected_measurements".into(), filter.rejected());
-        c.insert("tension_updates".into(), n_t);
-        c.insert("reel_rate_updates".into(), n_r);
-        c.insert("gps_updates".into(), n_g);
+        // The harness's counters (controller_calls, controller_fallbacks, measurements_dropped,
+        // measurements_rejected), the latter also under its earlier name.
+        c.extend(res.counts.iter().map(|(k, v)| (k.clone(), *v)));
+        c.insert("rejected_measurements".into(), res.counts["measurements_rejected"]);
+        c.insert("tension_updates".into(), res.measurements[0].len() as u64);
+        c.insert("reel_rate_updates".into(), res.measurements[1].len() as u64);
+        c.insert("gps_updates".into(), res.measurements[2].len() as u64);
         c.insert("bead_insertions".into(), mc.insertions);
         c.insert("bead_removals".into(), mc.removals);
         c.insert("slack_events".into(), mc.slack_events);

@@ -3,13 +3,12 @@
 
 use gnc::estimate::Ckf;
 use gnc::sim::harness::{Actuator, ComputeDelay, Controller, Sensor, SimSettings, simulate};
-use gnc_tether::harness::{
-    GpsSensor, MultibodyPlant, ReelRateSensor, TensionSensor, TetherEstimator, process_model, to_nondim,
-};
+use gnc_tether::harness::{MultibodyPlant, TetherEstimator, process_model, to_nondim};
 use gnc_tether::multibody::{InitialState, Multibody, MultibodySettings, ReelCommand, ReelMode};
 use gnc_tether::params::TetherParams;
 use gnc_tether::rigid::LengthInput;
-use gnc_tether::sensors::GpsSettings;
+use gnc_tether::scenario::TetherEstimation;
+use gnc_tether::sensors::{GpsSensor, GpsSettings, ReelRateSensor, TensionSensor};
 use nalgebra::{SMatrix, SVector};
 
 struct ConstantRate(f64);
@@ -93,4 +92,28 @@ fn closed_loop_harness_estimates_the_multibody_truth() {
     assert!((l[k] - l_est[k]).abs() < 10.0, "l {} vs {}", l[k], l_est[k]);
     assert!((l[k] - (20e3 + rate * 1200.0)).abs() < 50.0, "retrieved length {}", l[k]);
     assert_eq!(res.measurements.len(), 3);
+}
+
+/// The scenario's files, committed to a scratch folder and read back.
+fn scenario_files(s: &TetherEstimation, seed: u64, tag: &str) -> Vec<(String, Vec<u8>)> {
+    let (sum, out) = s.run("det", seed).unwrap();
+    let dir = std::env::temp_dir().join(format!("gnc-tether-det-{}-{tag}", std::process::id()));
+    out.commit(&dir).unwrap();
+    let files = sum.files.iter().map(|f| (f.clone(), std::fs::read(dir.join(f)).unwrap())).collect();
+    std::fs::remove_dir_all(&dir).unwrap();
+    files
+}
+
+#[test]
+fn scenario_on_the_harness_is_reproducible_per_seed() {
+    let s = TetherEstimation { duration_orbits: 0.02, nan_every: 7, ..Default::default() };
+    let a = scenario_files(&s, 4, "a");
+    let b = scenario_files(&s, 4, "b");
+    let c = scenario_files(&s, 5, "c");
+    assert_eq!(a, b, "same seed, different files");
+    let csv = |f: &[(String, Vec<u8>)], name: &str| f.iter().find(|(n, _)| n == name).unwrap().1.clone();
+    for name in ["estimate.csv", "innovations.csv", "tension.csv"] {
+        assert!(!csv(&a, name).is_empty(), "{name} empty");
+        assert_ne!(csv(&a, name), csv(&c, name), "{name}: another seed gave the same file");
+    }
 }

@@ -37,7 +37,7 @@ pub struct CartPole {
 }
 
 impl Dynamics<4, 1> for CartPole {
-    /// State [x, θ, ẋ, θ̇] (m, rad, m/s, rad/s), input [F] (N).
+    /// State [x, θ, ẋ, θ̇] (m, rad, m/s, rad/s), input \[F\] (N).
     fn f<S: Scalar>(&self, _t: S, s: &SVector<S, 4>, u: &SVector<S, 1>) -> SVector<S, 4> {
         let (m_c, m, l, g) = (
             cst::<S>(self.cart_mass_kg),

@@ -48,7 +48,7 @@ pub struct SolveArgs {
     /// Print one JSON object instead of the text summary.
     #[arg(long)]
     pub json: bool,
-    /// Results folder (default gnc-out/solve-<problem>).
+    /// Results folder (default `gnc-out/solve-<problem>`).
     #[arg(long)]
     pub out: Option<PathBuf>,
 }

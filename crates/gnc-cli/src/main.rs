@@ -26,7 +26,7 @@ enum Command {
     Run {
         /// Scenario file path, or the name of a built-in scenario.
         scenario: Option<String>,
-        /// Results folder (each scenario writes into OUT/<name>/).
+        /// Results folder (each scenario writes into `OUT/<name>/`).
         #[arg(long, default_value = "gnc-out")]
         out: PathBuf,
         /// Override the scenario's seed.

@@ -4,7 +4,7 @@
 //! Nondimensional, τ = n t, state [θ, θ′, Λ, Λ′], control u (tension):
 //!
 //! minimise J = ∫_{τ₀}^{τ_f} (Λ″)² dτ, with Λ″ = Λ[(θ′+1)² − 1 + 3cos²θ] − u from the model,
-//! [θ, θ′, Λ, Λ′](τ₀) = [0, 0, Λ₀, 0], [θ, θ′, Λ, Λ′](τ_f) = [0, 0, Λ_f, 0], u_min ≤ u ≤ u_max.
+//! \[θ, θ′, Λ, Λ′\](τ₀) = \[0, 0, Λ₀, 0\], \[θ, θ′, Λ, Λ′\](τ_f) = \[0, 0, Λ_f, 0\], u_min ≤ u ≤ u_max.
 //!
 //! Retrieval: Λ 1 → 0.1; deployment: Λ 0.1 → 1; τ_f = 10, u ≥ 0.01 and no upper bound by
 //! default (the seed's upper bound is lost in extraction).
@@ -23,7 +23,7 @@ use gnc::ocp::{LglSettings, LglSolution, LglSolver, NoPath, Ocp, OcpCost, OcpErr
 use gnc::scalar::Scalar;
 use nalgebra::{SVector, Vector1, Vector4};
 
-/// The running cost L = (Λ″)², Λ″ = f(x, u)[3] of [`ClassicTether`] (one model definition).
+/// The running cost L = (Λ″)², Λ″ = f(x, u)\[3\] of [`ClassicTether`] (one model definition).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct LengthAccelerationCost;
 

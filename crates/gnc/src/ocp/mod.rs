@@ -22,8 +22,9 @@
 //! A sequential quadratic programming method on the transcribed NLP: exact Jacobians and
 //! Lagrangian Hessians (dual numbers), the dynamics' linearisation eliminated in each QP
 //! through an orthonormal null-space basis (a condensed, well-scaled QP), QP subproblems solved
-//! by clarabel in an elastic form (ℓ1-penalised slacks on every other constraint, so every QP is
-//! feasible and an infeasible problem is detected), bounds far from the iterate screened out
+//! in an elastic form (ℓ1-penalised slacks on every other constraint, so every QP is
+//! feasible and an infeasible problem is detected) by clarabel or by the dense Goldfarb–Idnani
+//! dual active-set solver of [`qp_dense`] ([`SqpSettings::qp_backend`]), bounds far from the iterate screened out
 //! of the QP (and re-added when a step would cross them), an ℓ1 merit function with
 //! backtracking and a QP-based second-order correction, Hessian regularisation to positive
 //! definiteness with an adaptive proximal term, and termination on scaled primal, dual and
@@ -69,11 +70,13 @@
 
 pub mod lgl;
 pub mod problem;
+pub mod qp_dense;
 pub mod sqp;
 pub mod transcription_lgl;
 
 pub use problem::{NoPath, Ocp, OcpBuilder, OcpCost, PathConstraints};
-pub use sqp::{CondensedNlp, IterationStats, SqpSettings, SqpSolver, Status};
+pub use qp_dense::{DenseQp, DenseQpSettings, QpStatus, RowKind};
+pub use sqp::{CondensedNlp, IterationStats, QpBackend, SqpSettings, SqpSolver, Status};
 pub use transcription_lgl::{Form, LglSettings, LglSolution, LglSolver, LglTranscription};
 
 /// Errors of the optimal-control layer: bad settings or problem data, non-finite values from a

@@ -1,5 +1,6 @@
 //! A sequential quadratic programming (SQP) solver for NLPs in *condensable* form, with
-//! clarabel as the QP backend.
+//! clarabel or a dense Goldfarb–Idnani active-set solver ([`super::qp_dense`]) as the QP
+//! backend ([`QpBackend`]).
 //!
 //! # The NLP ([`CondensedNlp`])
 //!
@@ -40,6 +41,7 @@
 //! infeasibility) on two consecutive iterations while the violation exceeds `tol_primal`.
 
 use super::OcpError;
+use super::qp_dense::{DenseQp, DenseQpSettings, QpStatus, RowKind};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
@@ -101,6 +103,19 @@ pub trait CondensedNlp {
     ) -> Result<(), OcpError>;
 }
 
+/// The solver of the condensed elastic QP subproblem.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum QpBackend {
+    /// clarabel (interior point, sparse) on the slack formulation.
+    Clarabel,
+    /// The dense Goldfarb–Idnani dual active-set method of [`super::qp_dense`] on the same QP
+    /// with the slacks eliminated (elastic rows with multipliers bounded by the elastic
+    /// penalty). Falls back to clarabel for a QP it does not solve (e.g. a reduced Hessian
+    /// that is only semidefinite).
+    #[default]
+    DenseActiveSet,
+}
+
 /// Settings of the SQP solver (all fields documented with their default).
 #[derive(Clone, Debug, PartialEq)]
 pub struct SqpSettings {
@@ -150,6 +165,8 @@ pub struct SqpSettings {
     /// where the convexified exact step works (the integral-form retrieval: 26 instead of 11
     /// iterations) but it is what makes the differential-form retrieval converge.
     pub indefinite_fallback: bool,
+    /// The QP backend (default [`QpBackend::DenseActiveSet`]).
+    pub qp_backend: QpBackend,
 }
 
 impl Default for SqpSettings {
@@ -173,6 +190,7 @@ impl Default for SqpSettings {
             exact_hessian_primal: 1e-3,
             bound_screen: Some(0.5),
             indefinite_fallback: false,
+            qp_backend: QpBackend::default(),
         }
     }
 }
@@ -374,6 +392,11 @@ pub struct SqpSolver {
     lo_in: Vec<bool>,
     qp_x: Vec<f64>,
     qp_z: Vec<f64>,
+    // Dense backend data: rows a d ≤ b (an elastic equality is two rows).
+    dense: Option<DenseQp>,
+    dq_a: DMatrix<f64>,
+    dq_b: Vec<f64>,
+    dq_kinds: Vec<RowKind>,
 }
 
 impl std::fmt::Debug for SqpSolver {
@@ -475,7 +498,14 @@ impl SqpSolver {
             lo_in: vec![true; nw],
             qp_x: vec![0.0; nq],
             qp_z: Vec::new(),
+            dense: None,
+            dq_a: DMatrix::zeros(0, nf),
+            dq_b: Vec::new(),
+            dq_kinds: Vec::new(),
         };
+        if out.settings.qp_backend == QpBackend::DenseActiveSet {
+            out.dense = Some(DenseQp::new(nf, DenseQpSettings::default())?);
+        }
         out.set_rows();
         Ok(out)
     }
@@ -541,6 +571,18 @@ impl SqpSolver {
         self.b_vals = vec![0.0; m];
         self.qp_z = vec![0.0; m];
         self.qp = None;
+        let md: usize = self
+            .rows
+            .iter()
+            .map(|r| match r {
+                Row::GEq(_) => 2,
+                Row::SlackP(_) | Row::SlackN(_) => 0,
+                _ => 1,
+            })
+            .sum();
+        self.dq_a = DMatrix::zeros(md, nf);
+        self.dq_b = vec![0.0; md];
+        self.dq_kinds = vec![RowKind::Le; md];
     }
 
     /// Screen the bound rows on w: keep those within `bound_screen`·(1 + |w_i|) of the
@@ -1169,8 +1211,107 @@ impl SqpSolver {
         Some((delta, convexified))
     }
 
-    /// Fill and solve the elastic QP; returns the QP iterations, or `None` when clarabel failed.
+    /// Fill and solve the elastic QP with the dense active-set solver; `None` when it did not
+    /// solve it (the caller falls back to clarabel). Fills `qp_x` (step and slacks) and `qp_z`
+    /// (the duals of the clarabel rows) exactly as the clarabel path does.
+    fn solve_qp_dense(&mut self) -> Result<Option<u32>, OcpError> {
+        let (ny, nf, ng) = (self.ny, self.nf, self.ng);
+        let rho_e = self.settings.elastic_penalty;
+        let Some(qp) = self.dense.as_mut() else { return Ok(None) };
+        let mut k = 0;
+        for row in &self.rows {
+            match *row {
+                Row::WUp(i) => {
+                    for j in 0..nf {
+                        self.dq_a[(k, j)] = self.qbasis[(ny + i, j)];
+                    }
+                    self.dq_b[k] = self.whi[i] - self.w[i] - self.zp[ny + i];
+                    self.dq_kinds[k] = RowKind::Le;
+                    k += 1;
+                }
+                Row::WLo(i) => {
+                    for j in 0..nf {
+                        self.dq_a[(k, j)] = -self.qbasis[(ny + i, j)];
+                    }
+                    self.dq_b[k] = self.w[i] + self.zp[ny + i] - self.wlo[i];
+                    self.dq_kinds[k] = RowKind::Le;
+                    k += 1;
+                }
+                Row::GEq(r) | Row::GUp(r) | Row::GLo(r) => {
+                    let (sign, b) = match *row {
+                        Row::GUp(_) => (1.0, self.ghi[r] - self.g0[r]),
+                        _ => (-1.0, self.g0[r] - self.glo[r]),
+                    };
+                    let pair = if matches!(row, Row::GEq(_)) { 2 } else { 1 };
+                    for (q, sg) in [(0, sign), (1, -sign)].into_iter().take(pair) {
+                        for j in 0..nf {
+                            self.dq_a[(k, j)] = sg * self.gred[(r, j)];
+                        }
+                        self.dq_b[k] = if q == 0 { b } else { -b };
+                        self.dq_kinds[k] = RowKind::Elastic(rho_e);
+                        k += 1;
+                    }
+                }
+                Row::SlackP(_) | Row::SlackN(_) => {}
+            }
+        }
+        let status = qp.solve(&self.hr, self.gr.as_slice(), &self.dq_a, &self.dq_b, &self.dq_kinds)?;
+        if status != QpStatus::Solved {
+            return Ok(None);
+        }
+        let x = qp.x();
+        let mu = qp.multipliers();
+        self.qp_x[..nf].copy_from_slice(x);
+        // Slacks p, n of g0 + G d + p − n ∈ [g_L, g_U]: the violation on either side.
+        for r in 0..ng {
+            let mut v = self.g0[r];
+            for j in 0..nf {
+                v += self.gred[(r, j)] * x[j];
+            }
+            self.qp_x[nf + r] = (self.glo[r] - v).max(0.0);
+            self.qp_x[nf + ng + r] = (v - self.ghi[r]).max(0.0);
+        }
+        // Duals per clarabel row (Px + q + Aᵀz = 0 there): z of the g rows first, then the
+        // slack bounds' duals from the slacks' stationarity.
+        let mut k = 0;
+        let mut zg = vec![0.0; ng];
+        for (ri, row) in self.rows.iter().enumerate() {
+            match *row {
+                Row::WUp(_) | Row::WLo(_) => {
+                    self.qp_z[ri] = mu[k];
+                    k += 1;
+                }
+                Row::GEq(r) => {
+                    // Row (−G, g0 − g_L) first, then (G, g_L − g0): z = μ₂ − μ₁.
+                    self.qp_z[ri] = mu[k + 1] - mu[k];
+                    zg[r] += self.qp_z[ri];
+                    k += 2;
+                }
+                Row::GUp(r) => {
+                    self.qp_z[ri] = mu[k];
+                    zg[r] += mu[k];
+                    k += 1;
+                }
+                Row::GLo(r) => {
+                    self.qp_z[ri] = mu[k];
+                    zg[r] -= mu[k];
+                    k += 1;
+                }
+                Row::SlackP(r) => self.qp_z[ri] = rho_e + zg[r],
+                Row::SlackN(r) => self.qp_z[ri] = rho_e - zg[r],
+            }
+        }
+        Ok(Some(qp.iterations() as u32))
+    }
+
+    /// Fill and solve the elastic QP; returns the QP iterations, or `None` when the QP backend
+    /// failed.
     fn solve_qp(&mut self, _rho: f64) -> Result<Option<u32>, OcpError> {
+        if self.dense.is_some()
+            && let Some(it) = self.solve_qp_dense()?
+        {
+            return Ok(Some(it));
+        }
         let (ny, nw, ng) = (self.ny, self.nf, self.ng);
         let nq = nw + 2 * ng;
         let rho_e = self.settings.elastic_penalty;

@@ -1,0 +1,536 @@
+//! A dense dual active-set QP solver (Goldfarb–Idnani) for small strictly convex QPs with
+//! hard and ℓ1-elastic constraints: the SQP's condensed subproblem.
+//!
+//! # The problem
+//!
+//! minimise ½xᵀHx + gᵀx + Σ_{elastic i} ρ_i·max(0, a_iᵀx − b_i)
+//! subject to a_iᵀx = b_i (rows of kind [`RowKind::Eq`]) and a_iᵀx ≤ b_i ([`RowKind::Le`]),
+//! H symmetric positive definite (n × n), A (m × n), one [`RowKind`] per row.
+//!
+//! An elastic row ([`RowKind::Elastic`]) is the slack formulation
+//! a_iᵀx − s_i ≤ b_i, s_i ≥ 0, cost ρ_i s_i, with the slack eliminated: its multiplier is
+//! confined to [0, ρ_i]. An elastic equality is two elastic rows (a, b) and (−a, −b).
+//!
+//! # The method
+//!
+//! Goldfarb & Idnani (1983), as in quadprog: start at the unconstrained minimiser −H⁻¹g, add
+//! the equalities, then repeatedly add the most violated constraint (violation scaled by
+//! ‖a_i‖), keeping the active constraints satisfied and their multipliers nonnegative,
+//! dropping a constraint whose multiplier reaches zero. The factorisation J = L⁻ᵀQ,
+//! N_A = Q [R; 0] with H = LLᵀ is updated by Givens rotations, so one iteration costs
+//! O(n²) after the O(n³) Cholesky factorisation. Elastic rows extend the method to bounded
+//! multipliers: when a multiplier reaches its bound ρ_i the row is flipped — its term
+//! ρ_i a_i moves into the gradient and the row becomes −a_iᵀx ≤ −b_i with multiplier
+//! ρ_i − μ_i ∈ [0, ρ_i] — which is the same dual problem in a new parametrisation, so the
+//! dual objective still increases monotonically and the method terminates.
+//!
+//! Conventions: the multipliers μ (one per row, [`DenseQp::multipliers`]) satisfy
+//! Hx + g + Aᵀμ = 0 at the solution, μ_i ≥ 0 for `Le`, μ_i ∈ [0, ρ_i] for `Elastic`, any sign
+//! for `Eq`.
+//!
+//! Workspaces (Cholesky factor, J, R, step vectors) are allocated for n and reused; calls
+//! with a different n reallocate them.
+
+use super::OcpError;
+use nalgebra::{DMatrix, DVector};
+
+/// The kind of one constraint row a_iᵀx ? b_i.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum RowKind {
+    /// Hard equality a_iᵀx = b_i.
+    Eq,
+    /// Hard inequality a_iᵀx ≤ b_i.
+    Le,
+    /// ℓ1-elastic inequality: violation a_iᵀx − b_i > 0 allowed at cost ρ·violation
+    /// (the value, > 0 and finite, in the objective's units per unit of a_iᵀx).
+    Elastic(f64),
+}
+
+/// How a [`DenseQp::solve`] ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum QpStatus {
+    /// Optimal (every row satisfied to the feasibility tolerance, multipliers dual feasible).
+    Solved,
+    /// The hard constraints are inconsistent (or dependent equalities conflict).
+    Infeasible,
+    /// The iteration limit was reached.
+    MaxIterations,
+    /// H is not positive definite (its Cholesky factorisation failed) or the data are not
+    /// finite.
+    NotConvex,
+}
+
+/// Settings of the dense QP solver.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DenseQpSettings {
+    /// Iteration limit: constraint additions, drops and flips (default 500).
+    pub max_iter: usize,
+    /// Relative feasibility tolerance: row i counts as violated when
+    /// a_iᵀx − b_i > tol·max(1, |b_i|, ‖a_i‖∞‖x‖∞) (default 1e-12).
+    pub feas_tol: f64,
+}
+
+impl Default for DenseQpSettings {
+    fn default() -> Self {
+        Self { max_iter: 500, feas_tol: 1e-12 }
+    }
+}
+
+impl DenseQpSettings {
+    /// Check every field's range.
+    ///
+    /// # Errors
+    /// [`OcpError::InvalidSettings`] naming the first bad field.
+    pub fn validate(&self) -> Result<(), OcpError> {
+        if self.max_iter == 0 {
+            return Err(OcpError::InvalidSettings { field: "max_iter", reason: "must be ≥ 1".into() });
+        }
+        if !(self.feas_tol.is_finite() && self.feas_tol > 0.0) {
+            return Err(OcpError::InvalidSettings {
+                field: "feas_tol",
+                reason: format!("must be finite and > 0, got {}", self.feas_tol),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// The solver and its workspace.
+#[derive(Clone, Debug)]
+pub struct DenseQp {
+    settings: DenseQpSettings,
+    n: usize,
+    /// Cholesky factor, then J.
+    j: DMatrix<f64>,
+    r: DMatrix<f64>,
+    x: DVector<f64>,
+    d: DVector<f64>,
+    z: DVector<f64>,
+    np: DVector<f64>,
+    rv: Vec<f64>,
+    active: Vec<usize>,
+    u: Vec<f64>,
+    sigma: Vec<f64>,
+    is_active: Vec<bool>,
+    anorm: Vec<f64>,
+    mult: Vec<f64>,
+    iterations: usize,
+}
+
+/// Which step length limited a Goldfarb–Idnani step.
+#[derive(Clone, Copy, PartialEq)]
+enum Limit {
+    Full,
+    Drop(usize),
+    FlipActive(usize),
+    FlipNew,
+}
+
+impl DenseQp {
+    /// A solver for n variables.
+    ///
+    /// # Errors
+    /// Invalid settings.
+    pub fn new(n: usize, settings: DenseQpSettings) -> Result<Self, OcpError> {
+        settings.validate()?;
+        Ok(Self {
+            settings,
+            n,
+            j: DMatrix::zeros(n, n),
+            r: DMatrix::zeros(n, n),
+            x: DVector::zeros(n),
+            d: DVector::zeros(n),
+            z: DVector::zeros(n),
+            np: DVector::zeros(n),
+            rv: Vec::with_capacity(n),
+            active: Vec::with_capacity(n),
+            u: Vec::with_capacity(n),
+            sigma: Vec::new(),
+            is_active: Vec::new(),
+            anorm: Vec::new(),
+            mult: Vec::new(),
+            iterations: 0,
+        })
+    }
+
+    /// The solution x of the last solve.
+    pub fn x(&self) -> &[f64] {
+        self.x.as_slice()
+    }
+
+    /// The multipliers of the last solve, one per row (Hx + g + Aᵀμ = 0).
+    pub fn multipliers(&self) -> &[f64] {
+        &self.mult
+    }
+
+    /// Iterations (additions, drops, flips) of the last solve.
+    pub fn iterations(&self) -> usize {
+        self.iterations
+    }
+
+    /// The objective ½xᵀHx + gᵀx + Σ ρ_i max(0, a_iᵀx − b_i) at the last solution.
+    pub fn objective(
+        &self,
+        h: &DMatrix<f64>,
+        g: &[f64],
+        a: &DMatrix<f64>,
+        b: &[f64],
+        kinds: &[RowKind],
+    ) -> f64 {
+        let x = &self.x;
+        let mut f = 0.5 * x.dot(&(h * x)) + g.iter().zip(x.iter()).map(|(p, q)| p * q).sum::<f64>();
+        for (i, k) in kinds.iter().enumerate() {
+            if let RowKind::Elastic(rho) = *k {
+                f += rho * (a.row(i).transpose().dot(x) - b[i]).max(0.0);
+            }
+        }
+        f
+    }
+
+    fn resize(&mut self, n: usize) {
+        if n != self.n {
+            self.n = n;
+            self.j = DMatrix::zeros(n, n);
+            self.r = DMatrix::zeros(n, n);
+            self.x = DVector::zeros(n);
+            self.d = DVector::zeros(n);
+            self.z = DVector::zeros(n);
+            self.np = DVector::zeros(n);
+        }
+    }
+
+    /// Solve the QP (see the [module documentation](self)).
+    ///
+    /// # Errors
+    /// [`OcpError::Dimension`] when H is not n × n with n = g.len(), or A, b, kinds disagree.
+    pub fn solve(
+        &mut self,
+        h: &DMatrix<f64>,
+        g: &[f64],
+        a: &DMatrix<f64>,
+        b: &[f64],
+        kinds: &[RowKind],
+    ) -> Result<QpStatus, OcpError> {
+        let n = g.len();
+        let m = b.len();
+        for (what, e, got) in [
+            ("H rows", n, h.nrows()),
+            ("H columns", n, h.ncols()),
+            ("A columns", n, a.ncols()),
+            ("A rows", m, a.nrows()),
+            ("row kinds", m, kinds.len()),
+        ] {
+            if e != got {
+                return Err(OcpError::Dimension { what, expected: e, got });
+            }
+        }
+        self.resize(n);
+        self.iterations = 0;
+        self.mult.clear();
+        self.mult.resize(m, 0.0);
+        self.active.clear();
+        self.u.clear();
+        self.sigma.clear();
+        self.sigma.resize(m, 1.0);
+        self.is_active.clear();
+        self.is_active.resize(m, false);
+        self.anorm.clear();
+        for i in 0..m {
+            self.anorm.push((0..n).fold(0.0f64, |s, k| s.max(a[(i, k)].abs())));
+        }
+        let finite = h.iter().chain(g).chain(a.iter()).chain(b).all(|v| v.is_finite())
+            && kinds.iter().all(|k| match *k {
+                RowKind::Elastic(rho) => rho.is_finite() && rho > 0.0,
+                _ => true,
+            });
+        if !finite || !self.factorize(h) {
+            self.x.fill(0.0);
+            return Ok(QpStatus::NotConvex);
+        }
+        // x = −H⁻¹g = −J Jᵀ g.
+        for k in 0..n {
+            self.d[k] = (0..n).map(|i| self.j[(i, k)] * g[i]).sum();
+        }
+        self.x.gemv(-1.0, &self.j, &self.d, 0.0);
+        // Equalities first (never dropped).
+        for i in 0..m {
+            if kinds[i] != RowKind::Eq {
+                continue;
+            }
+            self.set_np(a, i);
+            self.directions();
+            let s = self.slack(a, b, i);
+            let zn = self.z.dot(&self.np);
+            let dd = self.d.norm_squared();
+            if zn <= 1e-20 * dd {
+                // Dependent on the equalities already active: consistent or not.
+                if -s > self.tol(b, i) {
+                    return Ok(self.finish(QpStatus::Infeasible, kinds));
+                }
+                continue;
+            }
+            let t = -s / zn;
+            self.x.axpy(t, &self.z, 1.0);
+            for (uk, rk) in self.u.iter_mut().zip(&self.rv) {
+                *uk -= t * rk;
+            }
+            self.add_active(i, t);
+        }
+        loop {
+            // The most violated row (in its current orientation), violation scaled by ‖a_i‖.
+            let mut p = usize::MAX;
+            let mut worst = 0.0;
+            for i in 0..m {
+                if self.is_active[i] || kinds[i] == RowKind::Eq {
+                    continue;
+                }
+                let s = self.slack(a, b, i);
+                if -s > self.tol(b, i) {
+                    let v = -s / self.anorm[i].max(f64::MIN_POSITIVE);
+                    if v > worst {
+                        worst = v;
+                        p = i;
+                    }
+                }
+            }
+            if p == usize::MAX {
+                return Ok(self.finish(QpStatus::Solved, kinds));
+            }
+            let ub_p = match kinds[p] {
+                RowKind::Elastic(rho) => rho,
+                _ => f64::INFINITY,
+            };
+            let mut up = 0.0;
+            loop {
+                self.iterations += 1;
+                if self.iterations > self.settings.max_iter {
+                    return Ok(self.finish(QpStatus::MaxIterations, kinds));
+                }
+                self.set_np(a, p);
+                self.directions();
+                let s = self.slack(a, b, p);
+                let zn = self.z.dot(&self.np);
+                let dd = self.d.norm_squared();
+                let t2 = if zn > 1e-20 * dd { (-s / zn).max(0.0) } else { f64::INFINITY };
+                let mut t = t2;
+                let mut limit = Limit::Full;
+                if ub_p - up < t {
+                    t = ub_p - up;
+                    limit = Limit::FlipNew;
+                }
+                for (k, &row) in self.active.iter().enumerate() {
+                    let rk = self.rv[k];
+                    match kinds[row] {
+                        RowKind::Eq => {}
+                        RowKind::Le => {
+                            if rk > 0.0 && self.u[k] / rk < t {
+                                t = self.u[k] / rk;
+                                limit = Limit::Drop(k);
+                            }
+                        }
+                        RowKind::Elastic(rho) => {
+                            if rk > 0.0 && self.u[k] / rk < t {
+                                t = self.u[k] / rk;
+                                limit = Limit::Drop(k);
+                            } else if rk < 0.0 && (rho - self.u[k]) / (-rk) < t {
+                                t = (rho - self.u[k]) / (-rk);
+                                limit = Limit::FlipActive(k);
+                            }
+                        }
+                    }
+                }
+                if !t.is_finite() {
+                    return Ok(self.finish(QpStatus::Infeasible, kinds));
+                }
+                let t = t.max(0.0);
+                if t2.is_finite() {
+                    self.x.axpy(t, &self.z, 1.0);
+                }
+                for (uk, rk) in self.u.iter_mut().zip(&self.rv) {
+                    *uk -= t * rk;
+                }
+                up += t;
+                match limit {
+                    Limit::Full => {
+                        self.add_active(p, up);
+                        break;
+                    }
+                    Limit::FlipNew => {
+                        self.sigma[p] = -self.sigma[p];
+                        break;
+                    }
+                    Limit::Drop(k) => {
+                        self.drop_active(k);
+                    }
+                    Limit::FlipActive(k) => {
+                        let row = self.active[k];
+                        self.drop_active(k);
+                        self.sigma[row] = -self.sigma[row];
+                    }
+                }
+            }
+        }
+    }
+
+    /// Row i's slack in its current orientation: σ_i(b_i − a_iᵀx) (≥ 0 when satisfied).
+    fn slack(&self, a: &DMatrix<f64>, b: &[f64], i: usize) -> f64 {
+        let mut s = b[i];
+        for k in 0..self.n {
+            s -= a[(i, k)] * self.x[k];
+        }
+        self.sigma[i] * s
+    }
+
+    fn tol(&self, b: &[f64], i: usize) -> f64 {
+        self.settings.feas_tol * 1.0f64.max(b[i].abs()).max(self.anorm[i] * self.x.amax())
+    }
+
+    /// n_p = −σ_p a_p (the constraint as n_pᵀx ≥ β_p).
+    fn set_np(&mut self, a: &DMatrix<f64>, p: usize) {
+        for k in 0..self.n {
+            self.np[k] = -self.sigma[p] * a[(p, k)];
+        }
+    }
+
+    /// d = Jᵀn_p, the primal step z = J₂d₂ and the dual step r = R⁻¹d₁.
+    fn directions(&mut self) {
+        let (n, q) = (self.n, self.active.len());
+        self.d.gemv_tr(1.0, &self.j, &self.np, 0.0);
+        self.z.fill(0.0);
+        for c in q..n {
+            let dc = self.d[c];
+            for k in 0..n {
+                self.z[k] += self.j[(k, c)] * dc;
+            }
+        }
+        self.rv.clear();
+        self.rv.resize(q, 0.0);
+        for i in (0..q).rev() {
+            let mut s = self.d[i];
+            for c in i + 1..q {
+                s -= self.r[(i, c)] * self.rv[c];
+            }
+            self.rv[i] = s / self.r[(i, i)];
+        }
+    }
+
+    /// H = LLᵀ in place, then J = L⁻ᵀ; false when H is not positive definite.
+    fn factorize(&mut self, h: &DMatrix<f64>) -> bool {
+        let n = self.n;
+        let l = &mut self.r; // the lower factor, temporarily in R's storage
+        l.copy_from(h);
+        for c in 0..n {
+            let mut s = l[(c, c)];
+            for k in 0..c {
+                s -= l[(c, k)] * l[(c, k)];
+            }
+            if !(s > 0.0) || !s.is_finite() {
+                return false;
+            }
+            let dcc = s.sqrt();
+            l[(c, c)] = dcc;
+            for i in c + 1..n {
+                let mut v = l[(i, c)];
+                for k in 0..c {
+                    v -= l[(i, k)] * l[(c, k)];
+                }
+                l[(i, c)] = v / dcc;
+            }
+        }
+        // J = L⁻ᵀ: column k of L⁻¹ by forward substitution is row k of J.
+        self.j.fill(0.0);
+        for k in 0..n {
+            for i in k..n {
+                let mut v = if i == k { 1.0 } else { 0.0 };
+                for c in k..i {
+                    v -= l[(i, c)] * self.j[(k, c)];
+                }
+                self.j[(k, i)] = v / l[(i, i)];
+            }
+        }
+        self.r.fill(0.0);
+        true
+    }
+
+    /// Add row p (multiplier u) to the active set: Givens rotations zero d below position q.
+    fn add_active(&mut self, p: usize, u: f64) {
+        let (n, q) = (self.n, self.active.len());
+        for c in (q + 1..n).rev() {
+            let (cc, ss) = (self.d[c - 1], self.d[c]);
+            let hyp = cc.hypot(ss);
+            if hyp == 0.0 {
+                continue;
+            }
+            let (cc, ss) = (cc / hyp, ss / hyp);
+            self.d[c - 1] = hyp;
+            self.d[c] = 0.0;
+            for k in 0..n {
+                let (t1, t2) = (self.j[(k, c - 1)], self.j[(k, c)]);
+                self.j[(k, c - 1)] = cc * t1 + ss * t2;
+                self.j[(k, c)] = ss * t1 - cc * t2;
+            }
+        }
+        for i in 0..=q {
+            self.r[(i, q)] = self.d[i];
+        }
+        self.active.push(p);
+        self.u.push(u);
+        self.is_active[p] = true;
+    }
+
+    /// Remove the k-th active constraint; restore R to triangular form by Givens rotations.
+    fn drop_active(&mut self, k: usize) {
+        let n = self.n;
+        let q = self.active.len();
+        let row = self.active.remove(k);
+        self.u.remove(k);
+        self.is_active[row] = false;
+        for c in k..q - 1 {
+            for i in 0..n {
+                self.r[(i, c)] = self.r[(i, c + 1)];
+            }
+        }
+        for i in 0..n {
+            self.r[(i, q - 1)] = 0.0;
+        }
+        let q = q - 1;
+        for c in k..q {
+            let (cc, ss) = (self.r[(c, c)], self.r[(c + 1, c)]);
+            let hyp = cc.hypot(ss);
+            if hyp == 0.0 {
+                continue;
+            }
+            let (cc, ss) = (cc / hyp, ss / hyp);
+            self.r[(c, c)] = hyp;
+            self.r[(c + 1, c)] = 0.0;
+            for col in c + 1..q {
+                let (t1, t2) = (self.r[(c, col)], self.r[(c + 1, col)]);
+                self.r[(c, col)] = cc * t1 + ss * t2;
+                self.r[(c + 1, col)] = ss * t1 - cc * t2;
+            }
+            for i in 0..n {
+                let (t1, t2) = (self.j[(i, c)], self.j[(i, c + 1)]);
+                self.j[(i, c)] = cc * t1 + ss * t2;
+                self.j[(i, c + 1)] = ss * t1 - cc * t2;
+            }
+        }
+    }
+
+    /// Multipliers in the rows' original orientation.
+    fn finish(&mut self, status: QpStatus, kinds: &[RowKind]) -> QpStatus {
+        for i in 0..self.mult.len() {
+            self.mult[i] = match kinds[i] {
+                RowKind::Elastic(rho) if self.sigma[i] < 0.0 => rho,
+                _ => 0.0,
+            };
+        }
+        for (k, &row) in self.active.iter().enumerate() {
+            let u = self.u[k];
+            self.mult[row] = match kinds[row] {
+                RowKind::Elastic(rho) if self.sigma[row] < 0.0 => rho - u,
+                _ => u,
+            };
+        }
+        status
+    }
+}

@@ -150,7 +150,7 @@ impl CondensedNlp for Shooting {
         }
         Ok(true)
     }
-    fn solve_jy(&self, b: &mut DMatrix<f64>) {
+    fn solve_jy(&mut self, b: &mut DMatrix<f64>) {
         // Block lower bidiagonal with identity diagonal: X_k = B_k + A_k X_{k−1}.
         for col in 0..b.ncols() {
             for k in 2..=self.k {
@@ -162,7 +162,7 @@ impl CondensedNlp for Shooting {
             }
         }
     }
-    fn solve_jy_t(&self, b: &mut DVector<f64>) {
+    fn solve_jy_t(&mut self, b: &mut DVector<f64>) {
         for k in (2..=self.k).rev() {
             let next = SVector::<f64, 4>::from_fn(|i, _| b[4 * (k - 1) + i]);
             let add = self.a[k].transpose() * next;

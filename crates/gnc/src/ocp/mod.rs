@@ -68,12 +68,14 @@
 //! assert!((sol.cost - 12.0).abs() < 1e-9);
 //! ```
 
+pub mod dense_lu;
 pub mod lgl;
 pub mod problem;
 pub mod qp_dense;
 pub mod sqp;
 pub mod transcription_lgl;
 
+pub use dense_lu::DenseLu;
 pub use problem::{NoPath, Ocp, OcpBuilder, OcpCost, PathConstraints};
 pub use qp_dense::{DenseQp, DenseQpSettings, QpStatus, RowKind};
 pub use sqp::{CondensedNlp, IterationStats, QpBackend, SqpSettings, SqpSolver, Status};

@@ -46,7 +46,8 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
-use nalgebra::{DMatrix, DVector};
+use nalgebra::linalg::householder;
+use nalgebra::{DMatrix, DVector, Reflection, Unit};
 
 /// An NLP whose equality constraints c(y, w) = 0 determine the dependent variables y; see the
 /// [module documentation](self). Implemented by [`super::LglTranscription`]; implement it for
@@ -82,9 +83,9 @@ pub trait CondensedNlp {
         gjac: &mut DMatrix<f64>,
     ) -> Result<bool, OcpError>;
     /// Overwrite `b` (ny × k) with J_y⁻¹ b, using the last factorisation.
-    fn solve_jy(&self, b: &mut DMatrix<f64>);
+    fn solve_jy(&mut self, b: &mut DMatrix<f64>);
     /// Overwrite `b` (length ny) with J_y⁻ᵀ b.
-    fn solve_jy_t(&self, b: &mut DVector<f64>);
+    fn solve_jy_t(&mut self, b: &mut DVector<f64>);
     /// The Lagrangian Hessian's element structure: each block is a list of indices into
     /// z = (y, w) (y first); the Hessian is the sum of the dense blocks on these indices.
     fn hess_blocks(&self) -> Vec<Vec<usize>>;
@@ -359,6 +360,8 @@ pub struct SqpSolver {
     gr: DVector<f64>,
     gred: DMatrix<f64>,
     zfull: DMatrix<f64>,
+    // Householder scalars of the in-place QR of `zfull`.
+    qr_diag: Vec<f64>,
     qbasis: DMatrix<f64>,
     vtmp: DVector<f64>,
     rtmp: DVector<f64>,
@@ -367,6 +370,8 @@ pub struct SqpSolver {
     blocks_idx: Vec<Vec<usize>>,
     blocks: Vec<DMatrix<f64>>,
     zb: Vec<DMatrix<f64>>,
+    // H_b Z_b per block (workspace of `reduce_hessian`).
+    hzb: Vec<DMatrix<f64>>,
     hz: Vec<f64>,
     dz: Vec<f64>,
     zero_lambda: Vec<f64>,
@@ -435,7 +440,8 @@ impl SqpSolver {
         let nf = free.len();
         let blocks_idx = nlp.hess_blocks();
         let blocks = blocks_idx.iter().map(|b| DMatrix::zeros(b.len(), b.len())).collect();
-        let zb = blocks_idx.iter().map(|b| DMatrix::zeros(b.len(), nf)).collect();
+        let zb: Vec<DMatrix<f64>> = blocks_idx.iter().map(|b| DMatrix::zeros(b.len(), nf)).collect();
+        let hzb = zb.clone();
         let nq = nf + 2 * ng;
         let mut out = Self {
             settings,
@@ -466,6 +472,7 @@ impl SqpSolver {
             gr: DVector::zeros(nf),
             gred: DMatrix::zeros(ng, nf),
             zfull: DMatrix::zeros(ny + nw, nf),
+            qr_diag: vec![0.0; nf],
             qbasis: DMatrix::zeros(ny + nw, nf),
             vtmp: DVector::zeros(ny + nw),
             rtmp: DVector::zeros(nf),
@@ -474,6 +481,7 @@ impl SqpSolver {
             blocks_idx,
             blocks,
             zb,
+            hzb,
             hz: vec![0.0; ny + nw],
             dz: vec![0.0; ny + nw],
             zero_lambda: vec![0.0; ny],
@@ -790,7 +798,7 @@ impl SqpSolver {
                     self.zfull[(ny + i, jf)] = if i == j { 1.0 } else { 0.0 };
                 }
             }
-            self.qbasis = self.zfull.clone().qr().q();
+            self.null_space_basis();
             if !self.qbasis.iter().all(|v| v.is_finite()) {
                 report.status = Status::NumericalError;
                 break;
@@ -1130,7 +1138,7 @@ impl SqpSolver {
     }
 
     /// λ = −J_y⁻ᵀ(∇_y f + G_yᵀμ) (the y-stationarity estimate; needs a current factorisation).
-    fn estimate_lambda<N: CondensedNlp + ?Sized>(&mut self, nlp: &N, _final: bool) {
+    fn estimate_lambda<N: CondensedNlp + ?Sized>(&mut self, nlp: &mut N, _final: bool) {
         for k in 0..self.ny {
             let mut s = self.grad[k];
             for r in 0..self.ng {
@@ -1158,18 +1166,36 @@ impl SqpSolver {
         }
     }
 
+    /// `qbasis` = Q of the thin Householder QR of `zfull`, factorised in place (`zfull` is
+    /// overwritten; no allocation; the same steps and arithmetic as `nalgebra::QR`).
+    fn null_space_basis(&mut self) {
+        let nf = self.zfull.ncols().min(self.zfull.nrows());
+        for i in 0..nf {
+            self.qr_diag[i] = householder::clear_column_unchecked(&mut self.zfull, i, 0, None);
+        }
+        self.qbasis.fill_with_identity();
+        for i in (0..nf).rev() {
+            let axis = self.zfull.view_range(i.., i);
+            let refl = Reflection::new(Unit::new_unchecked(axis), 0.0);
+            let mut rows = self.qbasis.view_range_mut(i.., i..);
+            refl.reflect_with_sign(&mut rows, self.qr_diag[i].signum());
+        }
+    }
+
     /// H_r = Σ_b Z_bᵀ H_b Z_b with Z = [S; I].
     fn reduce_hessian(&mut self) {
         let nw = self.nf;
         self.hr.fill(0.0);
-        for ((idx, h), zb) in self.blocks_idx.iter().zip(&self.blocks).zip(self.zb.iter_mut()) {
+        for (((idx, h), zb), hz) in
+            self.blocks_idx.iter().zip(&self.blocks).zip(self.zb.iter_mut()).zip(self.hzb.iter_mut())
+        {
             for (a, &v) in idx.iter().enumerate() {
                 for j in 0..nw {
                     zb[(a, j)] = self.qbasis[(v, j)];
                 }
             }
-            let hz = h * &*zb;
-            self.hr.gemm_tr(1.0, zb, &hz, 1.0);
+            hz.gemm(1.0, h, zb, 0.0);
+            self.hr.gemm_tr(1.0, zb, hz, 1.0);
         }
         // Symmetrise against rounding.
         for i in 0..nw {

@@ -15,12 +15,13 @@
 //! (NX+NU)×(NX+NU) block per node.
 
 use super::OcpError;
+use super::dense_lu::DenseLu;
 use super::lgl::Lgl;
 use super::problem::{Ocp, OcpCost, PathConstraints};
 use super::sqp::{CondensedNlp, IterationStats, SqpReport, SqpSettings, SqpSolver, Status};
 use crate::dynamics::Dynamics;
 use crate::scalar::cst;
-use nalgebra::{DMatrix, DVector, Dyn, LU, SMatrix, SVector};
+use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 use num_dual::{DualSVec64, HyperDual64};
 use std::time::Instant;
 
@@ -86,7 +87,8 @@ pub struct LglTranscription<M, C, P, const NX: usize, const NU: usize, const NG:
     fk: Vec<SVector<f64, NX>>,
     ak: Vec<SMatrix<f64, NX, NX>>,
     bk: Vec<SMatrix<f64, NX, NU>>,
-    lu: Option<LU<f64, Dyn, Dyn>>,
+    // LU factors of J_y, reused across iterations.
+    lu: DenseLu,
     jy: DMatrix<f64>,
 }
 
@@ -137,7 +139,7 @@ where
             fk: vec![SVector::zeros(); n + 1],
             ak: vec![SMatrix::zeros(); n + 1],
             bk: vec![SMatrix::zeros(); n + 1],
-            lu: None,
+            lu: DenseLu::new(n * NX),
             jy: DMatrix::zeros(n * NX, n * NX),
         };
         tr.set_horizon(tr.ocp.t0, tr.ocp.tf)?;
@@ -233,7 +235,6 @@ where
         self.form
     }
 
-    #[inline]
     fn ny_(&self) -> usize {
         self.n * NX
     }
@@ -401,7 +402,6 @@ where
         gjac: &mut DMatrix<f64>,
     ) -> Result<bool, OcpError> {
         let n = self.n;
-        let ny = self.ny_();
         grad.iter_mut().for_each(|v| *v = 0.0);
         gjac.fill(0.0);
         let mut path_jac: Vec<(SMatrix<f64, NG, NX>, SMatrix<f64, NG, NU>)> = Vec::new();
@@ -550,36 +550,15 @@ where
         finite(jw.as_slice(), "dynamics Jacobian")?;
         finite(self.jy.as_slice(), "dynamics Jacobian")?;
         finite(gjac.as_slice(), "constraint Jacobian")?;
-        let lu = self.jy.clone().lu();
-        let ok = lu.is_invertible() && {
-            let u = lu.u();
-            let dmax = (0..ny).fold(0.0f64, |m, i| m.max(u[(i, i)].abs()));
-            let dmin = (0..ny).fold(f64::INFINITY, |m, i| m.min(u[(i, i)].abs()));
-            dmin > f64::EPSILON * 1e-3 * dmax
-        };
-        self.lu = Some(lu);
-        Ok(ok)
+        Ok(self.lu.factor(&self.jy))
     }
 
-    fn solve_jy(&self, b: &mut DMatrix<f64>) {
-        if let Some(lu) = &self.lu
-            && !lu.solve_mut(b)
-        {
-            b.fill(f64::NAN);
-        }
+    fn solve_jy(&mut self, b: &mut DMatrix<f64>) {
+        self.lu.solve_mut(b);
     }
 
-    fn solve_jy_t(&self, b: &mut DVector<f64>) {
-        // J_yᵀ x = b with P J_y = L U: Uᵀ Lᵀ P x = b.
-        if let Some(lu) = &self.lu {
-            let l = lu.l();
-            let u = lu.u();
-            if !u.tr_solve_upper_triangular_mut(b) || !l.tr_solve_lower_triangular_mut(b) {
-                b.fill(f64::NAN);
-                return;
-            }
-            lu.p().inv_permute_rows(b);
-        }
+    fn solve_jy_t(&mut self, b: &mut DVector<f64>) {
+        self.lu.solve_transpose_mut(b);
     }
 
     fn hess_blocks(&self) -> Vec<Vec<usize>> {

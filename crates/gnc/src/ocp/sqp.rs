@@ -41,6 +41,7 @@
 //! infeasibility) on two consecutive iterations while the violation exceeds `tol_primal`.
 
 use super::OcpError;
+use super::dense_lu;
 use super::qp_dense::{DenseQp, DenseQpSettings, QpStatus, RowKind};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
@@ -360,8 +361,12 @@ pub struct SqpSolver {
     gr: DVector<f64>,
     gred: DMatrix<f64>,
     zfull: DMatrix<f64>,
-    // Householder scalars of the in-place QR of `zfull`.
+    // Householder scalars of the in-place QR of `zfull` (the fallback of CholeskyQR2).
     qr_diag: Vec<f64>,
+    // Gram matrix / Cholesky factor of CholeskyQR2 (nf × nf).
+    gram: DMatrix<f64>,
+    // H Q (ny + nw) × nf, workspace of `reduce_hessian`.
+    hq: DMatrix<f64>,
     qbasis: DMatrix<f64>,
     vtmp: DVector<f64>,
     rtmp: DVector<f64>,
@@ -369,9 +374,6 @@ pub struct SqpSolver {
     zp: DVector<f64>,
     blocks_idx: Vec<Vec<usize>>,
     blocks: Vec<DMatrix<f64>>,
-    zb: Vec<DMatrix<f64>>,
-    // H_b Z_b per block (workspace of `reduce_hessian`).
-    hzb: Vec<DMatrix<f64>>,
     hz: Vec<f64>,
     dz: Vec<f64>,
     zero_lambda: Vec<f64>,
@@ -440,8 +442,6 @@ impl SqpSolver {
         let nf = free.len();
         let blocks_idx = nlp.hess_blocks();
         let blocks = blocks_idx.iter().map(|b| DMatrix::zeros(b.len(), b.len())).collect();
-        let zb: Vec<DMatrix<f64>> = blocks_idx.iter().map(|b| DMatrix::zeros(b.len(), nf)).collect();
-        let hzb = zb.clone();
         let nq = nf + 2 * ng;
         let mut out = Self {
             settings,
@@ -467,12 +467,14 @@ impl SqpSolver {
             grad: vec![0.0; ny + nw],
             jw: DMatrix::zeros(ny, nw),
             gjac: DMatrix::zeros(ng, ny + nw),
-            rhs: DMatrix::zeros(ny, nw + 1),
+            rhs: DMatrix::zeros(ny, nf + 1),
             hr: DMatrix::zeros(nf, nf),
             gr: DVector::zeros(nf),
             gred: DMatrix::zeros(ng, nf),
             zfull: DMatrix::zeros(ny + nw, nf),
             qr_diag: vec![0.0; nf],
+            gram: DMatrix::zeros(nf, nf),
+            hq: DMatrix::zeros(ny + nw, nf),
             qbasis: DMatrix::zeros(ny + nw, nf),
             vtmp: DVector::zeros(ny + nw),
             rtmp: DVector::zeros(nf),
@@ -480,8 +482,6 @@ impl SqpSolver {
             zp: DVector::zeros(ny + nw),
             blocks_idx,
             blocks,
-            zb,
-            hzb,
             hz: vec![0.0; ny + nw],
             dz: vec![0.0; ny + nw],
             zero_lambda: vec![0.0; ny],
@@ -772,11 +772,10 @@ impl SqpSolver {
                 report.status = Status::NumericalError;
                 break;
             }
-            for r in 0..ny {
-                self.rhs[(r, 0)] = self.c[r];
-                for j in 0..nw {
-                    self.rhs[(r, j + 1)] = self.jw[(r, j)];
-                }
+            // Only the free columns of J_w enter S.
+            self.rhs.column_mut(0).copy_from_slice(&self.c);
+            for (jf, &j) in self.free.iter().enumerate() {
+                self.rhs.column_mut(jf + 1).copy_from(&self.jw.column(j));
             }
             nlp.solve_jy(&mut self.rhs);
             // rhs column 0 = −a, columns 1.. = −S.
@@ -788,15 +787,10 @@ impl SqpSolver {
             // Orthonormal basis Q of the null space of J = [J_y J_w]: thin QR of Z = [S; I].
             // (Z itself is badly conditioned for unstable dynamics: S grows like the state
             // transition matrix; Q keeps the reduced QP well scaled.)
-            for v in 0..ny {
-                for (jf, &j) in self.free.iter().enumerate() {
-                    self.zfull[(v, jf)] = self.rhs[(v, j + 1)];
-                }
-            }
-            for i in 0..nw {
-                for (jf, &j) in self.free.iter().enumerate() {
-                    self.zfull[(ny + i, jf)] = if i == j { 1.0 } else { 0.0 };
-                }
+            self.zfull.fill(0.0);
+            self.zfull.view_mut((0, 0), (ny, nf)).copy_from(&self.rhs.columns(1, nf));
+            for (jf, &j) in self.free.iter().enumerate() {
+                self.zfull[(ny + j, jf)] = 1.0;
             }
             self.null_space_basis();
             if !self.qbasis.iter().all(|v| v.is_finite()) {
@@ -966,13 +960,7 @@ impl SqpSolver {
                 stall = 0;
             }
             // 4. Full step dz = zp + Q d and the dynamics multipliers.
-            for v in 0..ny + nw {
-                let mut s = self.zp[v];
-                for j in 0..nf {
-                    s += self.qbasis[(v, j)] * d[j];
-                }
-                self.dz[v] = s;
-            }
+            self.step_from(&d);
             self.hess_times_dz();
             for k in 0..ny {
                 let mut s = self.grad[k] + self.hz[k];
@@ -1066,6 +1054,13 @@ impl SqpSolver {
         self.zp.gemv(-1.0, &self.qbasis, &self.rtmp, 1.0);
     }
 
+    /// dz = zp + Q d.
+    fn step_from(&mut self, d: &[f64]) {
+        self.dz.copy_from_slice(self.zp.as_slice());
+        let mut dz = nalgebra::DVectorViewMut::from_slice(&mut self.dz, self.ny + self.nw);
+        dz.gemv(1.0, &self.qbasis, &nalgebra::DVectorView::from_slice(d, self.nf), 1.0);
+    }
+
     /// gr = Qᵀ(∇f + H zp) (overwrites `dz` and `hz`).
     fn linear_term(&mut self) {
         self.dz.copy_from_slice(self.zp.as_slice());
@@ -1107,13 +1102,7 @@ impl SqpSolver {
         let mut out = None;
         if self.solve_qp_screened(rho)?.is_some() {
             let d: Vec<f64> = self.qp_x[..nf].to_vec();
-            for v in 0..ny + nw {
-                let mut s = self.zp[v];
-                for j in 0..nf {
-                    s += self.qbasis[(v, j)] * d[j];
-                }
-                self.dz[v] = s;
-            }
+            self.step_from(&d);
             for v in 0..ny {
                 self.yt[v] = self.y[v] + self.dz[v];
             }
@@ -1166,9 +1155,38 @@ impl SqpSolver {
         }
     }
 
-    /// `qbasis` = Q of the thin Householder QR of `zfull`, factorised in place (`zfull` is
-    /// overwritten; no allocation; the same steps and arithmetic as `nalgebra::QR`).
+    /// `qbasis` = an orthonormal basis of the range of `zfull` = [S; E] (E: the free
+    /// components of w, so ZᵀZ = SᵀS + I and σ_min(Z) ≥ 1). CholeskyQR: Q = Z L⁻ᵀ with
+    /// L Lᵀ = ZᵀZ, all matrix products. Q is orthonormal to ε·cond(Z)²; a second pass (on Q)
+    /// when that exceeds ~1e-6 (the pivots of L spread by more than 1e5) restores it to rounding
+    /// (CholeskyQR2). Any basis of the null space gives the same SQP step; orthonormality only
+    /// keeps the reduced QP well scaled. Beyond cond(Z) ≈ 1e7 (Gram matrix numerically
+    /// singular) the Householder QR of `zfull`, in place (`zfull` is overwritten).
     fn null_space_basis(&mut self) {
+        let ny = self.ny;
+        self.qbasis.copy_from(&self.zfull);
+        // Gram matrix SᵀS + I from the S rows only.
+        dense_lu::gemm_tn_top(&mut self.gram, &self.zfull, ny);
+        for i in 0..self.nf {
+            self.gram[(i, i)] += 1.0;
+        }
+        let ok = match dense_lu::cholesky_lower(&mut self.gram) {
+            Some(ratio) if ratio > 1e-7 => {
+                dense_lu::right_solve_lower_t(&mut self.qbasis, &self.gram);
+                ratio > 1e-5 || {
+                    dense_lu::gemm_tn(&mut self.gram, &self.qbasis, &self.qbasis);
+                    let again = dense_lu::cholesky_lower(&mut self.gram).is_some();
+                    if again {
+                        dense_lu::right_solve_lower_t(&mut self.qbasis, &self.gram);
+                    }
+                    again
+                }
+            }
+            _ => false,
+        };
+        if ok {
+            return;
+        }
         let nf = self.zfull.ncols().min(self.zfull.nrows());
         for i in 0..nf {
             self.qr_diag[i] = householder::clear_column_unchecked(&mut self.zfull, i, 0, None);
@@ -1182,23 +1200,27 @@ impl SqpSolver {
         }
     }
 
-    /// H_r = Σ_b Z_bᵀ H_b Z_b with Z = [S; I].
+    /// H_r = Qᵀ H Q: H Q by the element blocks (column by column, contiguous), then one
+    /// matrix product.
     fn reduce_hessian(&mut self) {
-        let nw = self.nf;
-        self.hr.fill(0.0);
-        for (((idx, h), zb), hz) in
-            self.blocks_idx.iter().zip(&self.blocks).zip(self.zb.iter_mut()).zip(self.hzb.iter_mut())
-        {
-            for (a, &v) in idx.iter().enumerate() {
-                for j in 0..nw {
-                    zb[(a, j)] = self.qbasis[(v, j)];
+        let nf = self.nf;
+        self.hq.fill(0.0);
+        for j in 0..nf {
+            let q = self.qbasis.column(j);
+            let mut hq = self.hq.column_mut(j);
+            for (idx, h) in self.blocks_idx.iter().zip(&self.blocks) {
+                for (a, &ia) in idx.iter().enumerate() {
+                    let mut s = 0.0;
+                    for (b, &ib) in idx.iter().enumerate() {
+                        s += h[(a, b)] * q[ib];
+                    }
+                    hq[ia] += s;
                 }
             }
-            hz.gemm(1.0, h, zb, 0.0);
-            self.hr.gemm_tr(1.0, zb, hz, 1.0);
         }
+        dense_lu::gemm_tn(&mut self.hr, &self.qbasis, &self.hq);
         // Symmetrise against rounding.
-        for i in 0..nw {
+        for i in 0..nf {
             for j in 0..i {
                 let m = 0.5 * (self.hr[(i, j)] + self.hr[(j, i)]);
                 self.hr[(i, j)] = m;

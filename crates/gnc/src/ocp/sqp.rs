@@ -12,9 +12,9 @@
 //!
 //! # One iteration
 //!
-//! 1. Linearise; with J_y = ∂c/∂y factorised, the steps satisfying c + J_y dy + J_w dw = 0 are
-//!    dz = zp + Q d: Q an orthonormal basis (thin QR of [S; I], S = −J_y⁻¹J_w restricted to the
-//!    free components of w) of the null space of the linearised dynamics, zp the minimum-norm
+//! 1. Linearise; with J_y = ∂c/∂y factorised ([`super::DenseLu`] for the LGL transcription), the steps satisfying c + J_y dy + J_w dw = 0 are
+//!    dz = zp + Q d: Q an orthonormal basis (CholeskyQR of [S; I], S = −J_y⁻¹J_w restricted to
+//!    the free components of w) of the null space of the linearised dynamics, zp the minimum-norm
 //!    particular solution. Orthonormalising matters: for unstable dynamics S grows like the
 //!    state-transition matrix and the plain reduced QP would be hopelessly ill-conditioned.
 //! 2. Reduced Hessian H_r = Qᵀ∇²ℒ Q of the Lagrangian ℒ = f + λᵀc + μᵀg (dual numbers, element
@@ -37,6 +37,10 @@
 //! max(‖c‖∞, max violation of g and of the bounds) ≤ `tol_primal`; the dual residual
 //! ‖Qᵀ(∇f + Gᵀμ + Eᵀν)‖∞ ≤ `tol_dual`·max(1, ‖∇f‖∞) (the reduced gradient; the c-part vanishes on Q);
 //! and complementarity max |multiplier × distance to its bound| ≤ `tol_compl`·max(1, |f|).
+//! The same test is first tried at each new iterate right after it is linearised, with the
+//! multipliers of the step that led there (λ re-estimated from y-stationarity, the previous
+//! iterate's Q): when it passes, the solve ends without condensing or a QP — the last,
+//! confirming iteration of an SQP costs one linearisation.
 //! Infeasible when the linearised violation cannot be reduced (stationary point of the ℓ1
 //! infeasibility) on two consecutive iterations while the violation exceeds `tol_primal`.
 
@@ -772,6 +776,22 @@ impl SqpSolver {
                 report.status = Status::NumericalError;
                 break;
             }
+            // A KKT point already, with the multipliers of the step that led here? (Saves the
+            // condensing, the Hessian and the QP of a last, confirming iteration.)
+            if self.have_duals
+                && let Some(st) = self.kkt_at_iterate(nlp, f)
+            {
+                report.iterations = iter;
+                report.cost = f;
+                report.primal = st.primal;
+                report.dual = st.dual;
+                report.compl = st.compl;
+                report.qp_iterations = qp_total;
+                report.status = Status::Converged;
+                self.stats.push(st);
+                self.warm = true;
+                return Ok(report);
+            }
             // Only the free columns of J_w enter S.
             self.rhs.column_mut(0).copy_from_slice(&self.c);
             for (jf, &j) in self.free.iter().enumerate() {
@@ -897,26 +917,7 @@ impl SqpSolver {
             self.rtmp.gemv_tr(1.0, &self.qbasis, &self.vtmp, 0.0);
             let mut dual = self.rtmp.amax();
             dual /= gscale;
-            let mut compl = 0.0f64;
-            for r in 0..ng {
-                if self.glo[r] < self.ghi[r] {
-                    let m = self.mu[r];
-                    let dist = if m > 0.0 { self.ghi[r] - self.g[r] } else { self.g[r] - self.glo[r] };
-                    if dist.is_finite() {
-                        compl = compl.max((m * dist).abs());
-                    }
-                }
-            }
-            for i in 0..nw {
-                if self.wlo[i] < self.whi[i] {
-                    let m = self.nu[i];
-                    let dist = if m > 0.0 { self.whi[i] - self.w[i] } else { self.w[i] - self.wlo[i] };
-                    if dist.is_finite() {
-                        compl = compl.max((m * dist).abs());
-                    }
-                }
-            }
-            compl /= f.abs().max(1.0);
+            let compl = self.complementarity(f);
             let mut st = IterationStats {
                 cost: f,
                 primal,
@@ -1052,6 +1053,89 @@ impl SqpSolver {
         }
         self.rtmp.gemv_tr(1.0, &self.qbasis, &self.zp, 0.0);
         self.zp.gemv(-1.0, &self.qbasis, &self.rtmp, 1.0);
+    }
+
+    /// Scaled complementarity max |multiplier × distance to its bound| / max(1, |f|) at the
+    /// iterate, for the current μ, ν.
+    fn complementarity(&self, f: f64) -> f64 {
+        let mut compl = 0.0f64;
+        for r in 0..self.ng {
+            if self.glo[r] < self.ghi[r] {
+                let m = self.mu[r];
+                let dist = if m > 0.0 { self.ghi[r] - self.g[r] } else { self.g[r] - self.glo[r] };
+                if dist.is_finite() {
+                    compl = compl.max((m * dist).abs());
+                }
+            }
+        }
+        for i in 0..self.nw {
+            if self.wlo[i] < self.whi[i] {
+                let m = self.nu[i];
+                let dist = if m > 0.0 { self.whi[i] - self.w[i] } else { self.w[i] - self.wlo[i] };
+                if dist.is_finite() {
+                    compl = compl.max((m * dist).abs());
+                }
+            }
+        }
+        compl / f.abs().max(1.0)
+    }
+
+    /// The termination test at a freshly linearised iterate with the μ, ν in hand (those of
+    /// the QP whose step led here), before any condensing: primal residual, complementarity,
+    /// and the dual residual as the main test's reduced gradient, Qᵀr with
+    /// r = ∇f + Jᵀλ̂ + Gᵀμ + Eᵀν and λ̂ = −J_y⁻ᵀ(∇_y f + G_yᵀμ) (so r_y = 0 and only Q's w-rows,
+    /// Q_w = E R⁻¹, enter). Q is the previous iterate's basis — its R differs from the current
+    /// one's by the size of the step, which is tiny when this test can pass. On success λ = λ̂
+    /// and the iterate's statistics are returned.
+    fn kkt_at_iterate<N: CondensedNlp + ?Sized>(&mut self, nlp: &mut N, f: f64) -> Option<IterationStats> {
+        let (ny, ng) = (self.ny, self.ng);
+        let mc = self.c.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let (_, mg) = l1_violation(&self.g, &self.glo, &self.ghi);
+        let (_, mw) = l1_violation(&self.w, &self.wlo, &self.whi);
+        let primal = mc.max(mg).max(mw);
+        if !(primal <= self.settings.tol_primal) {
+            return None;
+        }
+        let compl = self.complementarity(f);
+        if !(compl <= self.settings.tol_compl) {
+            return None;
+        }
+        for k in 0..ny {
+            let mut s = self.grad[k];
+            for r in 0..ng {
+                s += self.gjac[(r, k)] * self.mu[r];
+            }
+            self.lam_rhs[k] = -s;
+        }
+        nlp.solve_jy_t(&mut self.lam_rhs);
+        let gscale = self.grad.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+        // r_w = ∇_w f + J_wᵀλ̂ + G_wᵀμ + ν (r_y = 0 by the choice of λ̂), then Q_prevᵀ r.
+        self.vtmp.fill(0.0);
+        for &j in &self.free {
+            let mut r = self.grad[ny + j] + self.nu[j] + self.jw.column(j).dot(&self.lam_rhs);
+            for q in 0..ng {
+                r += self.gjac[(q, ny + j)] * self.mu[q];
+            }
+            self.vtmp[ny + j] = r;
+        }
+        self.rtmp.gemv_tr(1.0, &self.qbasis, &self.vtmp, 0.0);
+        let mut dual = self.rtmp.amax();
+        dual /= gscale;
+        if !(dual <= self.settings.tol_dual) {
+            return None;
+        }
+        self.lambda.copy_from_slice(self.lam_rhs.as_slice());
+        Some(IterationStats {
+            cost: f,
+            primal,
+            dual,
+            compl,
+            alpha: 0.0,
+            regularization: 0.0,
+            penalty: 0.0,
+            qp_iterations: 0,
+            soc: false,
+        })
     }
 
     /// dz = zp + Q d.
@@ -1200,21 +1284,31 @@ impl SqpSolver {
         }
     }
 
-    /// H_r = Qᵀ H Q: H Q by the element blocks (column by column, contiguous), then one
-    /// matrix product.
+    /// H_r = Qᵀ H Q: H Q by the element blocks (each block applied to its rows of every
+    /// column of Q while it sits in cache), then one matrix product.
     fn reduce_hessian(&mut self) {
         let nf = self.nf;
+        let ld = self.qbasis.nrows();
         self.hq.fill(0.0);
-        for j in 0..nf {
-            let q = self.qbasis.column(j);
-            let mut hq = self.hq.column_mut(j);
-            for (idx, h) in self.blocks_idx.iter().zip(&self.blocks) {
+        let qs = self.qbasis.as_slice();
+        let hqs = self.hq.as_mut_slice();
+        let mut qv = Vec::new();
+        for (idx, h) in self.blocks_idx.iter().zip(&self.blocks) {
+            let m = idx.len();
+            let hs = h.as_slice();
+            qv.resize(m, 0.0);
+            for j in 0..nf {
+                let qc = &qs[j * ld..(j + 1) * ld];
+                for (b, &ib) in idx.iter().enumerate() {
+                    qv[b] = qc[ib];
+                }
+                let hc = &mut hqs[j * ld..(j + 1) * ld];
                 for (a, &ia) in idx.iter().enumerate() {
                     let mut s = 0.0;
-                    for (b, &ib) in idx.iter().enumerate() {
-                        s += h[(a, b)] * q[ib];
+                    for b in 0..m {
+                        s += hs[a + b * m] * qv[b];
                     }
-                    hq[ia] += s;
+                    hc[ia] += s;
                 }
             }
         }
@@ -1238,11 +1332,11 @@ impl SqpSolver {
         let mut delta = base;
         let mut convexified = false;
         loop {
-            let mut t = self.hr.clone();
+            self.gram.copy_from(&self.hr);
             for i in 0..nw {
-                t[(i, i)] += delta + tiny;
+                self.gram[(i, i)] += delta + tiny;
             }
-            if t.cholesky().is_some() {
+            if dense_lu::cholesky_lower(&mut self.gram).is_some() {
                 break;
             }
             convexified = true;

@@ -100,6 +100,7 @@ pub fn run(args: &SolveArgs) -> i32 {
             SolveForm::Integral => Form::Integral,
             SolveForm::Differential => Form::Differential,
         },
+        ..Default::default()
     };
     if let Err(e) = lgl.validate() {
         return fail(args.json, &format!("bad argument: {e}"));

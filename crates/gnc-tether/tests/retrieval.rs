@@ -127,8 +127,12 @@ fn warm_started_receding_horizon_resolve() {
 fn differential_form_reaches_the_same_optimum() {
     use gnc::ocp::Form;
     let sqp = SqpSettings { indefinite_fallback: true, ..Default::default() };
-    let d = solve(&TransferProblem::retrieval(), LglSettings { nodes: 40, form: Form::Differential }, sqp)
-        .unwrap();
+    let d = solve(
+        &TransferProblem::retrieval(),
+        LglSettings { nodes: 40, form: Form::Differential, ..Default::default() },
+        sqp,
+    )
+    .unwrap();
     assert_eq!(d.status, Status::Converged, "after {} iterations", d.iterations);
     let i = retrieval(40);
     assert!((d.cost - i.cost).abs() < 1e-8 * i.cost, "differential {} vs integral {}", d.cost, i.cost);

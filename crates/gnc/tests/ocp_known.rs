@@ -24,7 +24,7 @@ impl OcpCost<2, 1> for Energy {
 }
 
 fn settings(n: usize, form: Form) -> LglSettings {
-    LglSettings { nodes: n, form }
+    LglSettings { nodes: n, form, ..Default::default() }
 }
 
 #[test]

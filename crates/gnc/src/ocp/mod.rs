@@ -3,19 +3,25 @@
 //!
 //! # The problem (Bolza form)
 //!
-//! minimise Φ(t_f, x(t_f)) + ∫_{t₀}^{t_f} L(t, x, u) dt subject to ẋ = f(t, x, u),
+//! minimise Φ(t_f, x(t_f), p) + ∫_{t₀}^{t_f} L(t, x, u, p) dt subject to ẋ = f(t, x, u, p),
 //! x(t₀) ∈ [x0_lo, x0_hi], x(t_f) ∈ [xf_lo, xf_hi] (equalities when the bounds coincide),
-//! g_L ≤ g(t, x, u) ≤ g_U (path constraints), x_lo ≤ x ≤ x_hi, u_lo ≤ u ≤ u_hi.
-//! The dynamics come from [`crate::dynamics::Dynamics`], the costs from [`OcpCost`] and the path
-//! constraints from [`PathConstraints`], all written once against [`crate::Scalar`], so exact
-//! first and second derivatives come from forward-mode dual numbers.
+//! g_L ≤ g(t, x, u, p) ≤ g_U (path constraints), x_lo ≤ x ≤ x_hi, u_lo ≤ u ≤ u_hi, with t₀
+//! fixed, t_f fixed (the default) or free in [tf_lo, tf_hi] ([`OcpBuilder::free_final_time`]),
+//! and `NP` static parameters p_lo ≤ p ≤ p_hi ([`OcpBuilder::parameters`]; `NP = 0` by
+//! default). The dynamics come from [`crate::dynamics::Dynamics`] (or [`ParametricDynamics`]
+//! when they depend on p), the costs from [`OcpCost`] and the path constraints from
+//! [`PathConstraints`], all written once against [`crate::Scalar`], so exact first and second
+//! derivatives — with respect to t_f and p too — come from forward-mode dual numbers.
+//! [`problem`] explains how the parameters are typed (a const generic defaulting to 0, zero
+//! cost for problems without them).
 //!
 //! # The transcription ([`lgl`], [`transcription_lgl`])
 //!
-//! N+1 LGL nodes τ_k, t = (t_f−t₀)/2·τ + (t_f+t₀)/2, variables x_k, u_k at every node, cost
-//! Φ(x_N) + (t_f−t₀)/2 Σ w_k L_k and the dynamics either in integral form
-//! x_k = x₀ + (t_f−t₀)/2 Σ_j I_kj f_j, k = 1..N (the default) or in differential form
-//! Σ_j D_kj x_j = (t_f−t₀)/2 f_k, k = 0..N.
+//! N+1 LGL nodes τ_k, t = (t_f−t₀)/2·τ + (t_f+t₀)/2, variables x_k, u_k at every node (and
+//! t_f when free, and p), cost Φ(t_f, x_N, p) + (t_f−t₀)/2 Σ w_k L_k and the dynamics either in
+//! integral form x_k = x₀ + (t_f−t₀)/2 Σ_j I_kj f_j, k = 1..N (the default) or in
+//! differential form Σ_j D_kj x_j = (t_f−t₀)/2 f_k, k = 0..N. With a free final time the node
+//! times move with t_f; [`LglSolution::tf`] and [`LglSolution::p`] report the optimum.
 //!
 //! # The NLP solver ([`sqp`])
 //!
@@ -31,8 +37,8 @@
 //! complementarity residuals ([`SqpSettings`] documents every tolerance).
 //!
 //! Warm starts: [`LglSolver::solve_warm`] resamples a previous solution on the current nodes
-//! (after [`LglSolver::set_horizon`] / [`LglSolver::set_initial_state`]) and reuses its
-//! multipliers.
+//! (after [`LglSolver::set_horizon`] / [`LglSolver::set_initial_state`]), starts from its
+//! final time and parameters, and reuses its multipliers.
 //!
 //! ```
 //! use gnc::ocp::{Ocp, LglSolver, LglSettings, SqpSettings, Status, OcpCost};
@@ -67,6 +73,50 @@
 //! // Analytic optimum: u = 6 − 12 t, J = 12.
 //! assert!((sol.cost - 12.0).abs() < 1e-9);
 //! ```
+//!
+//! A free final time: the same double integrator from rest at x = 1 to rest at 0, trading
+//! time against energy, J = t_f + ½∫u² dt. For a given t_f the best control costs
+//! ½∫u² = 6/t_f³, so t_f* = 18^{1/4} (the transcription is exact here: cubic state).
+//!
+//! ```
+//! use gnc::ocp::{Ocp, LglSolver, LglSettings, SqpSettings, Status, OcpCost};
+//! use gnc::dynamics::Dynamics;
+//! use gnc::scalar::{Scalar, cst};
+//! use nalgebra::{SVector, Vector2};
+//!
+//! struct Di;
+//! impl Dynamics<2, 1> for Di {
+//!     fn f<S: Scalar>(&self, _t: S, x: &SVector<S, 2>, u: &SVector<S, 1>) -> SVector<S, 2> {
+//!         SVector::<S, 2>::new(x[1], u[0])
+//!     }
+//! }
+//! /// J = t_f + ½∫u² dt (the Mayer term receives the final time).
+//! struct TimeEnergy;
+//! impl OcpCost<2, 1> for TimeEnergy {
+//!     fn lagrange<S: Scalar>(&self, _t: S, _x: &SVector<S, 2>, u: &SVector<S, 1>) -> S {
+//!         u[0] * u[0] * cst::<S>(0.5)
+//!     }
+//!     fn mayer<S: Scalar>(&self, tf: S, _xf: &SVector<S, 2>) -> S {
+//!         tf
+//!     }
+//! }
+//! let ocp = Ocp::builder(Di, TimeEnergy)
+//!     .horizon(0.0, 3.0)               // t_f = 3 is the initial guess ...
+//!     .free_final_time(0.5, 10.0)      // ... of a final time free in [0.5, 10]
+//!     .initial_state(Vector2::new(1.0, 0.0))
+//!     .terminal_state(Vector2::new(0.0, 0.0))
+//!     .build()
+//!     .unwrap();
+//! // Bound screening off: the guess carries no curvature along t_f (see `SqpSettings`).
+//! let sqp = SqpSettings { bound_screen: None, ..Default::default() };
+//! let mut solver = LglSolver::new(ocp, LglSettings { nodes: 8, ..Default::default() }, sqp).unwrap();
+//! let sol = solver.solve_cold().unwrap();
+//! assert_eq!(sol.status, Status::Converged);
+//! let tf_star = 18f64.powf(0.25);
+//! assert!((sol.tf - tf_star).abs() < 1e-7 * tf_star);
+//! assert!((sol.cost - (tf_star + 6.0 / tf_star.powi(3))).abs() < 1e-9);
+//! assert_eq!(*sol.t.last().unwrap(), sol.tf);
+//! ```
 
 pub mod dense_lu;
 pub mod lgl;
@@ -76,7 +126,7 @@ pub mod sqp;
 pub mod transcription_lgl;
 
 pub use dense_lu::DenseLu;
-pub use problem::{NoPath, Ocp, OcpBuilder, OcpCost, PathConstraints};
+pub use problem::{NoPath, Ocp, OcpBuilder, OcpCost, ParametricDynamics, PathConstraints};
 pub use qp_dense::{DenseQp, DenseQpSettings, QpStatus, RowKind};
 pub use sqp::{CondensedNlp, IterationStats, QpBackend, SqpSettings, SqpSolver, Status};
 pub use transcription_lgl::{Form, LglSettings, LglSolution, LglSolver, LglTranscription};

@@ -1,58 +1,145 @@
 //! The optimal-control problem: Bolza cost, dynamics, boundary conditions, path constraints,
-//! box bounds on states and controls, fixed horizon; built by [`OcpBuilder`].
+//! box bounds on states and controls, a fixed or free final time and static parameters; built
+//! by [`OcpBuilder`].
+//!
+//! # Free final time
+//!
+//! By default the horizon [t0, tf] is fixed. [`OcpBuilder::free_final_time`] makes tf a
+//! decision variable with bounds t0 < tf_lo ≤ tf ≤ tf_hi (both finite); the horizon's tf is
+//! then the initial guess. t0 always stays fixed.
+//!
+//! # Static parameters
+//!
+//! `NP` decision variables p that are constant over the horizon (default `NP = 0`: none). They
+//! enter the dynamics through [`ParametricDynamics`], the cost through
+//! [`OcpCost::lagrange_p`] / [`OcpCost::mayer_p`] and the path constraints through
+//! [`PathConstraints::g`]; bounds and the initial guess are set by [`OcpBuilder::parameters`].
+//!
+//! The sizes are const generics like the state and control sizes, so with `NP = 0` every
+//! parameter vector is zero-sized and the transcription skips the parameter passes at compile
+//! time: problems without parameters pay nothing. [`crate::dynamics::Dynamics`] (shared with
+//! the simulator and the estimators) and [`OcpCost`] (implemented by many problems) are left as
+//! they are: every `Dynamics<NX, NU>` is a `ParametricDynamics<NX, NU, 0>` by a blanket
+//! implementation, and the cost's parametric methods default to the plain ones.
 
 use super::OcpError;
 use crate::dynamics::Dynamics;
 use crate::scalar::Scalar;
 use nalgebra::SVector;
 
-/// A Bolza cost Φ(t_f, x_f) + ∫ L(t, x, u) dt, written against [`Scalar`] so the solver gets
-/// exact derivatives. Both terms default to zero.
-pub trait OcpCost<const NX: usize, const NU: usize> {
-    /// Running (Lagrange) cost L(t, x, u), per unit of time.
+/// Dynamics ẋ = f(t, x, u, p) with `NP` static parameters p, written against [`Scalar`].
+///
+/// Every [`Dynamics<NX, NU>`](Dynamics) model is a `ParametricDynamics<NX, NU, 0>` (blanket
+/// implementation), so a problem without parameters needs nothing more. Implement this trait
+/// directly for a model whose parameters are decision variables.
+pub trait ParametricDynamics<const NX: usize, const NU: usize, const NP: usize> {
+    /// The state derivative at time t for parameters p. Must be a pure function of its
+    /// arguments and `self`.
+    fn f_p<S: Scalar>(
+        &self,
+        t: S,
+        x: &SVector<S, NX>,
+        u: &SVector<S, NU>,
+        p: &SVector<S, NP>,
+    ) -> SVector<S, NX>;
+}
+
+impl<M, const NX: usize, const NU: usize> ParametricDynamics<NX, NU, 0> for M
+where
+    M: Dynamics<NX, NU>,
+{
+    #[inline(always)]
+    fn f_p<S: Scalar>(
+        &self,
+        t: S,
+        x: &SVector<S, NX>,
+        u: &SVector<S, NU>,
+        _p: &SVector<S, 0>,
+    ) -> SVector<S, NX> {
+        self.f(t, x, u)
+    }
+}
+
+/// A Bolza cost Φ(t_f, x_f, p) + ∫ L(t, x, u, p) dt, written against [`Scalar`] so the solver
+/// gets exact derivatives. Every method has a default: [`lagrange`](Self::lagrange) and
+/// [`mayer`](Self::mayer) are zero, and the parametric [`lagrange_p`](Self::lagrange_p) and
+/// [`mayer_p`](Self::mayer_p) (the ones the transcription calls) ignore p and call them. A cost
+/// without parameters implements the first two; a cost that depends on p overrides the `_p`
+/// methods. `NP` defaults to 0.
+pub trait OcpCost<const NX: usize, const NU: usize, const NP: usize = 0> {
+    /// Running (Lagrange) cost L(t, x, u), per unit of time (default 0).
     fn lagrange<S: Scalar>(&self, t: S, x: &SVector<S, NX>, u: &SVector<S, NU>) -> S {
         let _ = (t, x, u);
         S::zero()
     }
-    /// Terminal (Mayer) cost Φ(t_f, x_f).
+    /// Terminal (Mayer) cost Φ(t_f, x_f) (default 0). With a free final time, t_f is a
+    /// decision variable: Φ = t_f gives a minimum-time problem.
     fn mayer<S: Scalar>(&self, tf: S, xf: &SVector<S, NX>) -> S {
         let _ = (tf, xf);
         S::zero()
     }
+    /// Running cost with the parameters, L(t, x, u, p) (default [`lagrange`](Self::lagrange)).
+    fn lagrange_p<S: Scalar>(&self, t: S, x: &SVector<S, NX>, u: &SVector<S, NU>, p: &SVector<S, NP>) -> S {
+        let _ = p;
+        self.lagrange(t, x, u)
+    }
+    /// Terminal cost with the parameters, Φ(t_f, x_f, p) (default [`mayer`](Self::mayer)).
+    fn mayer_p<S: Scalar>(&self, tf: S, xf: &SVector<S, NX>, p: &SVector<S, NP>) -> S {
+        let _ = p;
+        self.mayer(tf, xf)
+    }
 }
 
-/// Path constraints g(t, x, u) with `NG` components, bounded componentwise by the problem's
-/// `g_lo ≤ g ≤ g_hi`, imposed at every node.
-pub trait PathConstraints<const NX: usize, const NU: usize, const NG: usize> {
+/// Path constraints g(t, x, u, p) with `NG` components, bounded componentwise by the problem's
+/// `g_lo ≤ g ≤ g_hi`, imposed at every node. p holds the `NP` static parameters (default
+/// `NP = 0`: an empty vector to ignore).
+pub trait PathConstraints<const NX: usize, const NU: usize, const NG: usize, const NP: usize = 0> {
     /// The constraint functions.
-    fn g<S: Scalar>(&self, t: S, x: &SVector<S, NX>, u: &SVector<S, NU>) -> SVector<S, NG>;
+    fn g<S: Scalar>(
+        &self,
+        t: S,
+        x: &SVector<S, NX>,
+        u: &SVector<S, NU>,
+        p: &SVector<S, NP>,
+    ) -> SVector<S, NG>;
 }
 
 /// No path constraints (the default of [`OcpBuilder`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct NoPath;
 
-impl<const NX: usize, const NU: usize> PathConstraints<NX, NU, 0> for NoPath {
-    fn g<S: Scalar>(&self, _t: S, _x: &SVector<S, NX>, _u: &SVector<S, NU>) -> SVector<S, 0> {
+impl<const NX: usize, const NU: usize, const NP: usize> PathConstraints<NX, NU, 0, NP> for NoPath {
+    fn g<S: Scalar>(
+        &self,
+        _t: S,
+        _x: &SVector<S, NX>,
+        _u: &SVector<S, NU>,
+        _p: &SVector<S, NP>,
+    ) -> SVector<S, 0> {
         SVector::<S, 0>::zeros()
     }
 }
 
-/// A complete optimal-control problem on a fixed horizon [t0, tf] (time units of the model).
+/// A complete optimal-control problem on the horizon [t0, tf] (time units of the model), with
+/// `NX` states, `NU` controls, `NG` path constraints and `NP` static parameters (default 0).
 ///
 /// Bounds use ±∞ for "none"; equal lower and upper bounds make an equality.
 #[derive(Clone, Debug)]
-pub struct Ocp<M, C, P, const NX: usize, const NU: usize, const NG: usize> {
-    /// The dynamics ẋ = f(t, x, u).
+pub struct Ocp<M, C, P, const NX: usize, const NU: usize, const NG: usize, const NP: usize = 0> {
+    /// The dynamics ẋ = f(t, x, u, p).
     pub model: M,
     /// The Bolza cost.
     pub cost: C,
     /// The path constraints.
     pub path: P,
-    /// Initial time (default 0).
+    /// Initial time (default 0); always fixed.
     pub t0: f64,
-    /// Final time (default 1); must exceed `t0`.
+    /// Final time (default 1); must exceed `t0`. With a free final time
+    /// ([`tf_bounds`](Self::tf_bounds) set), the initial guess of tf.
     pub tf: f64,
+    /// `None` (the default): tf is fixed. `Some((lo, hi))`: tf is a decision variable with
+    /// lo ≤ tf ≤ hi, both finite, t0 < lo ≤ hi, and the guess [`tf`](Self::tf) within them.
+    pub tf_bounds: Option<(f64, f64)>,
     /// Lower bounds on x(t0) (default −∞).
     pub x0_lo: SVector<f64, NX>,
     /// Upper bounds on x(t0) (default +∞).
@@ -73,18 +160,26 @@ pub struct Ocp<M, C, P, const NX: usize, const NU: usize, const NG: usize> {
     pub g_lo: SVector<f64, NG>,
     /// Upper path-constraint bounds (default +∞).
     pub g_hi: SVector<f64, NG>,
+    /// Lower parameter bounds (default −∞).
+    pub p_lo: SVector<f64, NP>,
+    /// Upper parameter bounds (default +∞).
+    pub p_hi: SVector<f64, NP>,
+    /// Initial guess of the parameters (default 0); must lie within the bounds.
+    pub p_guess: SVector<f64, NP>,
 }
 
-impl<M, C, const NX: usize, const NU: usize> Ocp<M, C, NoPath, NX, NU, 0>
+impl<M, C, const NX: usize, const NU: usize, const NP: usize> Ocp<M, C, NoPath, NX, NU, 0, NP>
 where
-    M: Dynamics<NX, NU>,
-    C: OcpCost<NX, NU>,
+    M: ParametricDynamics<NX, NU, NP>,
+    C: OcpCost<NX, NU, NP>,
 {
     /// Start building a problem from its dynamics and cost; every other field has the default
-    /// documented on [`Ocp`].
-    pub fn builder(model: M, cost: C) -> OcpBuilder<M, C, NoPath, NX, NU, 0> {
+    /// documented on [`Ocp`]. The number of parameters `NP` comes from the model (0 for a
+    /// [`Dynamics`] model).
+    pub fn builder(model: M, cost: C) -> OcpBuilder<M, C, NoPath, NX, NU, 0, NP> {
         let inf = SVector::<f64, NX>::repeat(f64::INFINITY);
         let uinf = SVector::<f64, NU>::repeat(f64::INFINITY);
+        let pinf = SVector::<f64, NP>::repeat(f64::INFINITY);
         OcpBuilder {
             ocp: Ocp {
                 model,
@@ -92,6 +187,7 @@ where
                 path: NoPath,
                 t0: 0.0,
                 tf: 1.0,
+                tf_bounds: None,
                 x0_lo: -inf,
                 x0_hi: inf,
                 xf_lo: -inf,
@@ -102,30 +198,62 @@ where
                 u_hi: uinf,
                 g_lo: SVector::zeros(),
                 g_hi: SVector::zeros(),
+                p_lo: -pinf,
+                p_hi: pinf,
+                p_guess: SVector::zeros(),
             },
         }
     }
 }
 
-impl<M, C, P, const NX: usize, const NU: usize, const NG: usize> Ocp<M, C, P, NX, NU, NG> {
+fn bad(field: &'static str, reason: String) -> OcpError {
+    OcpError::InvalidSettings { field, reason }
+}
+
+/// Check that t0 < tf_lo ≤ tf_hi, both finite, and (when given) that the guess lies within.
+pub(crate) fn check_tf_bounds(t0: f64, lo: f64, hi: f64, guess: Option<f64>) -> Result<(), OcpError> {
+    if !(lo.is_finite() && hi.is_finite()) {
+        return Err(bad("tf_bounds", format!("need finite bounds, got [{lo}, {hi}]")));
+    }
+    if lo > hi {
+        return Err(bad("tf_bounds", format!("need lo ≤ hi, got [{lo}, {hi}]")));
+    }
+    if lo <= t0 {
+        return Err(bad("tf_bounds", format!("need t0 < lo, got t0 = {t0}, lo = {lo}")));
+    }
+    if let Some(tf) = guess
+        && !(lo..=hi).contains(&tf)
+    {
+        return Err(bad("tf", format!("the guess tf = {tf} is outside the bounds [{lo}, {hi}]")));
+    }
+    Ok(())
+}
+
+impl<M, C, P, const NX: usize, const NU: usize, const NG: usize, const NP: usize>
+    Ocp<M, C, P, NX, NU, NG, NP>
+{
+    /// Whether the final time is a decision variable.
+    pub fn is_final_time_free(&self) -> bool {
+        self.tf_bounds.is_some()
+    }
+
     /// Check the horizon and every bound pair.
     ///
     /// # Errors
-    /// [`OcpError::InvalidSettings`] naming the first bad field.
+    /// [`OcpError::InvalidSettings`] naming the first bad field: `tf` (horizon, or a free-time
+    /// guess outside its bounds), `tf_bounds`, `x0`, `xf`, `x`, `u`, `g`, `p` (parameter
+    /// bounds) or `p_guess`.
     pub fn validate(&self) -> Result<(), OcpError> {
         if !(self.t0.is_finite() && self.tf.is_finite() && self.tf > self.t0) {
-            return Err(OcpError::InvalidSettings {
-                field: "tf",
-                reason: format!("need finite t0 < tf, got t0 = {}, tf = {}", self.t0, self.tf),
-            });
+            return Err(bad("tf", format!("need finite t0 < tf, got t0 = {}, tf = {}", self.t0, self.tf)));
+        }
+        if let Some((lo, hi)) = self.tf_bounds {
+            check_tf_bounds(self.t0, lo, hi, Some(self.tf))?;
         }
         fn pairs(lo: &[f64], hi: &[f64], field: &'static str) -> Result<(), OcpError> {
             for (i, (l, h)) in lo.iter().zip(hi).enumerate() {
                 if l.is_nan() || h.is_nan() || l > h || *l == f64::INFINITY || *h == f64::NEG_INFINITY {
-                    return Err(OcpError::InvalidSettings {
-                        field,
-                        reason: format!("component {i}: need lo ≤ hi, got [{l}, {h}]"),
-                    });
+                    return Err(bad(field, format!("component {i}: need lo ≤ hi, got [{l}, {h}]")));
                 }
             }
             Ok(())
@@ -135,6 +263,16 @@ impl<M, C, P, const NX: usize, const NU: usize, const NG: usize> Ocp<M, C, P, NX
         pairs(self.x_lo.as_slice(), self.x_hi.as_slice(), "x")?;
         pairs(self.u_lo.as_slice(), self.u_hi.as_slice(), "u")?;
         pairs(self.g_lo.as_slice(), self.g_hi.as_slice(), "g")?;
+        pairs(self.p_lo.as_slice(), self.p_hi.as_slice(), "p")?;
+        for i in 0..NP {
+            let (l, h, v) = (self.p_lo[i], self.p_hi[i], self.p_guess[i]);
+            if !(v.is_finite() && l <= v && v <= h) {
+                return Err(bad(
+                    "p_guess",
+                    format!("component {i}: the guess {v} is not finite within [{l}, {h}]"),
+                ));
+            }
+        }
         Ok(())
     }
 }
@@ -142,15 +280,32 @@ impl<M, C, P, const NX: usize, const NU: usize, const NG: usize> Ocp<M, C, P, NX
 /// Builder of an [`Ocp`]; see the field defaults there.
 #[derive(Clone, Debug)]
 #[must_use]
-pub struct OcpBuilder<M, C, P, const NX: usize, const NU: usize, const NG: usize> {
-    ocp: Ocp<M, C, P, NX, NU, NG>,
+pub struct OcpBuilder<M, C, P, const NX: usize, const NU: usize, const NG: usize, const NP: usize = 0> {
+    ocp: Ocp<M, C, P, NX, NU, NG, NP>,
 }
 
-impl<M, C, P, const NX: usize, const NU: usize, const NG: usize> OcpBuilder<M, C, P, NX, NU, NG> {
-    /// The fixed horizon [t0, tf].
+impl<M, C, P, const NX: usize, const NU: usize, const NG: usize, const NP: usize>
+    OcpBuilder<M, C, P, NX, NU, NG, NP>
+{
+    /// The horizon [t0, tf] (default [0, 1]); with a free final time, tf is the initial guess.
     pub fn horizon(mut self, t0: f64, tf: f64) -> Self {
         self.ocp.t0 = t0;
         self.ocp.tf = tf;
+        self
+    }
+    /// Make the final time a decision variable with `tf_lo ≤ tf ≤ tf_hi` (both finite,
+    /// t0 < tf_lo); the horizon's tf (see [`horizon`](Self::horizon)) is the initial guess and
+    /// must lie within. Default: fixed final time.
+    pub fn free_final_time(mut self, tf_lo: f64, tf_hi: f64) -> Self {
+        self.ocp.tf_bounds = Some((tf_lo, tf_hi));
+        self
+    }
+    /// Bounds and initial guess of the static parameters (default: unbounded, guess 0). The
+    /// guess must lie within the bounds.
+    pub fn parameters(mut self, lo: SVector<f64, NP>, hi: SVector<f64, NP>, guess: SVector<f64, NP>) -> Self {
+        self.ocp.p_lo = lo;
+        self.ocp.p_hi = hi;
+        self.ocp.p_guess = guess;
         self
     }
     /// Fix x(t0) = x0.
@@ -189,15 +344,15 @@ impl<M, C, P, const NX: usize, const NU: usize, const NG: usize> OcpBuilder<M, C
         self.ocp.u_hi = hi;
         self
     }
-    /// Add path constraints `lo ≤ g(t, x, u) ≤ hi` (replaces any previous ones).
+    /// Add path constraints `lo ≤ g(t, x, u, p) ≤ hi` (replaces any previous ones).
     pub fn path<P2, const NG2: usize>(
         self,
         path: P2,
         lo: SVector<f64, NG2>,
         hi: SVector<f64, NG2>,
-    ) -> OcpBuilder<M, C, P2, NX, NU, NG2>
+    ) -> OcpBuilder<M, C, P2, NX, NU, NG2, NP>
     where
-        P2: PathConstraints<NX, NU, NG2>,
+        P2: PathConstraints<NX, NU, NG2, NP>,
     {
         let o = self.ocp;
         OcpBuilder {
@@ -207,6 +362,7 @@ impl<M, C, P, const NX: usize, const NU: usize, const NG: usize> OcpBuilder<M, C
                 path,
                 t0: o.t0,
                 tf: o.tf,
+                tf_bounds: o.tf_bounds,
                 x0_lo: o.x0_lo,
                 x0_hi: o.x0_hi,
                 xf_lo: o.xf_lo,
@@ -217,6 +373,9 @@ impl<M, C, P, const NX: usize, const NU: usize, const NG: usize> OcpBuilder<M, C
                 u_hi: o.u_hi,
                 g_lo: lo,
                 g_hi: hi,
+                p_lo: o.p_lo,
+                p_hi: o.p_hi,
+                p_guess: o.p_guess,
             },
         }
     }
@@ -224,7 +383,7 @@ impl<M, C, P, const NX: usize, const NU: usize, const NG: usize> OcpBuilder<M, C
     ///
     /// # Errors
     /// As [`Ocp::validate`].
-    pub fn build(self) -> Result<Ocp<M, C, P, NX, NU, NG>, OcpError> {
+    pub fn build(self) -> Result<Ocp<M, C, P, NX, NU, NG, NP>, OcpError> {
         self.ocp.validate()?;
         Ok(self.ocp)
     }

@@ -1,28 +1,38 @@
 //! LGL pseudospectral transcription of an [`Ocp`] into a [`CondensedNlp`], integral form
 //! (default) or differential form, and the user-facing [`LglSolver`].
 //!
-//! Variables: x_k, u_k at the N+1 nodes. The dependent variables y are x_1..x_N (node-major),
-//! the independent w = (x_0, u_0, …, u_N). The equations c that determine y are
+//! Variables: x_k, u_k at the N+1 nodes, the final time t_f when it is free, and the static
+//! parameters p. The dependent variables y are x_1..x_N (node-major), the independent
+//! w = (x_0, u_0, …, u_N, \[t_f\], p) (t_f only when free; p has `NP` components, none by
+//! default). The equations c that determine y are
 //!
-//! * integral form: c_k = x_k − x_0 − h Σ_j I_kj f(t_j, x_j, u_j), k = 1..N, h = (t_f−t₀)/2;
-//! * differential form: c_k = Σ_j D_kj x_j − h f(t_k, x_k, u_k), k = 1..N, with the k = 0 row
-//!   of D X = h F imposed as NX general equality constraints.
+//! * integral form: c_k = x_k − x_0 − h Σ_j I_kj f(t_j, x_j, u_j, p), k = 1..N, h = (t_f−t₀)/2;
+//! * differential form: c_k = Σ_j D_kj x_j − h f(t_k, x_k, u_k, p), k = 1..N, with the k = 0
+//!   row of D X = h F imposed as NX general equality constraints.
+//!
+//! With a free final time the node times t_k = t₀ + (τ_k+1)(t_f−t₀)/2 and the scale h move
+//! with t_f. Its derivatives are exact: each node's evaluation is repeated with t_f as the dual
+//! seed (a one-direction dual for the first derivatives, hyper-duals for the Hessian), so
+//! ∂/∂t_f of h·f(t_k(t_f), x_k, u_k, p), of h·w_k·L(t_k(t_f), …), of g(t_k(t_f), …) and of
+//! Φ(t_f, x_N, p) come out of AD. Likewise p is seeded (a `NP`-direction dual) in a pass of its
+//! own, skipped at compile time when `NP = 0`; a fixed-time problem without parameters runs
+//! exactly the arithmetic it ran before these features existed.
 //!
 //! General constraints g: (differential form) the k = 0 row; terminal bounds on x_N; path
 //! constraints at every node; state bounds at nodes 1..N (x_0's bounds are bounds on w).
 //! The structure is derived once in [`LglTranscription::new`]: the Jacobian of c is dense in the
-//! node blocks coupled by I (or D), the Lagrangian Hessian is block diagonal with one
-//! (NX+NU)×(NX+NU) block per node.
+//! node blocks coupled by I (or D), the Lagrangian Hessian is the sum of one dense element
+//! block per node on (x_k, u_k, \[t_f\], p) (block diagonal in (x_k, u_k); t_f and p couple
+//! all nodes).
 
 use super::OcpError;
 use super::dense_lu::DenseLu;
 use super::lgl::Lgl;
-use super::problem::{Ocp, OcpCost, PathConstraints};
+use super::problem::{Ocp, OcpCost, ParametricDynamics, PathConstraints, check_tf_bounds};
 use super::sqp::{CondensedNlp, IterationStats, SqpReport, SqpSettings, SqpSolver, Status};
-use crate::dynamics::Dynamics;
 use crate::scalar::cst;
 use nalgebra::{DMatrix, DVector, SMatrix, SVector};
-use num_dual::{DualSVec64, HyperDual64};
+use num_dual::{Derivative, DualSVec64, HyperDual64};
 use std::time::Instant;
 
 /// The form of the discretised dynamics.
@@ -42,11 +52,24 @@ pub struct LglSettings {
     pub nodes: usize,
     /// Dynamics form (default [`Form::Integral`]).
     pub form: Form,
+    /// Weight ρ ≥ 0 of an augmented-Lagrangian term ρ/2·‖x_N − x_f‖² over the terminal
+    /// *equality* components, added to the Lagrangian Hessian the SQP sees (node N's element
+    /// block; units: cost per squared state unit). It does not move the solution: on the
+    /// QP's feasible set (where those linear rows hold) it changes the QP objective by a
+    /// constant, and its gradient vanishes on the terminal constraints; it only makes the
+    /// reduced Hessian positive definite in the directions that leave the terminal manifold,
+    /// which the SQP would otherwise convexify by a multiple of the identity at the cost of
+    /// its superlinear convergence. That happens with a free final time or parameters, which
+    /// couple every node to the dynamics bilinearly (h(t_f)·f, p·x): J = t_f + ½∫u² on the
+    /// double integrator takes 94 SQP iterations without it and 17 with ρ = 1.
+    /// `None` (the default): ρ = 1 when the final time is free or `NP > 0`, else 0 (so
+    /// fixed-time problems without parameters are solved exactly as before).
+    pub terminal_augmentation: Option<f64>,
 }
 
 impl Default for LglSettings {
     fn default() -> Self {
-        Self { nodes: 32, form: Form::Integral }
+        Self { nodes: 32, form: Form::Integral, terminal_augmentation: None }
     }
 }
 
@@ -54,8 +77,17 @@ impl LglSettings {
     /// Check the fields.
     ///
     /// # Errors
-    /// [`OcpError::InvalidSettings`] for a degree outside 2..=512.
+    /// [`OcpError::InvalidSettings`] for a degree outside 2..=512 (`nodes`) or a negative or
+    /// non-finite ρ (`terminal_augmentation`).
     pub fn validate(&self) -> Result<(), OcpError> {
+        if let Some(r) = self.terminal_augmentation
+            && !(r.is_finite() && r >= 0.0)
+        {
+            return Err(OcpError::InvalidSettings {
+                field: "terminal_augmentation",
+                reason: format!("must be finite and ≥ 0, got {r}"),
+            });
+        }
         if !(2..=super::lgl::MAX_DEGREE).contains(&self.nodes) {
             return Err(OcpError::InvalidSettings {
                 field: "nodes",
@@ -74,26 +106,50 @@ enum GRow {
     StateBox(usize, usize),
 }
 
+/// Per-node path-constraint Jacobians (x, u, t_f, p).
+#[derive(Clone, Debug)]
+struct PathJac<const NX: usize, const NU: usize, const NG: usize, const NP: usize> {
+    gx: SMatrix<f64, NG, NX>,
+    gu: SMatrix<f64, NG, NU>,
+    gt: SVector<f64, NG>,
+    gp: SMatrix<f64, NG, NP>,
+}
+
 /// The transcribed NLP of an [`Ocp`] on LGL nodes.
-pub struct LglTranscription<M, C, P, const NX: usize, const NU: usize, const NG: usize> {
-    ocp: Ocp<M, C, P, NX, NU, NG>,
+pub struct LglTranscription<M, C, P, const NX: usize, const NU: usize, const NG: usize, const NP: usize = 0> {
+    ocp: Ocp<M, C, P, NX, NU, NG, NP>,
     lgl: Lgl,
     form: Form,
     n: usize,
+    // Number of final-time variables (1 when free, else 0).
+    nt: usize,
+    // Augmented-Lagrangian curvature on the terminal equalities (`LglSettings`).
+    rho_terminal: f64,
+    // h = (tf − t0)/2 and the node times, at the current value of tf.
     h: f64,
     t: Vec<f64>,
+    tf_now: f64,
+    // The parameter values `pack` writes (the guess, or the warm-start values).
+    p_now: SVector<f64, NP>,
     rows: Vec<GRow>,
     // Per-node first-derivative cache.
     fk: Vec<SVector<f64, NX>>,
     ak: Vec<SMatrix<f64, NX, NX>>,
     bk: Vec<SMatrix<f64, NX, NU>>,
+    // ∂(h f_k)/∂tf (free final time) and ∂f_k/∂p.
+    ftk: Vec<SVector<f64, NX>>,
+    pk: Vec<SMatrix<f64, NX, NP>>,
+    path_jac: Vec<PathJac<NX, NU, NG, NP>>,
+    // Hessian workspace: weights on f and path multipliers per node.
+    omega: Vec<SVector<f64, NX>>,
+    mu_path: Vec<SVector<f64, NG>>,
     // LU factors of J_y, reused across iterations.
     lu: DenseLu,
     jy: DMatrix<f64>,
 }
 
-impl<M, C, P, const NX: usize, const NU: usize, const NG: usize> std::fmt::Debug
-    for LglTranscription<M, C, P, NX, NU, NG>
+impl<M, C, P, const NX: usize, const NU: usize, const NG: usize, const NP: usize> std::fmt::Debug
+    for LglTranscription<M, C, P, NX, NU, NG, NP>
 {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("LglTranscription").field("n", &self.n).field("form", &self.form).finish()
@@ -112,33 +168,92 @@ fn eps<const K: usize>(d: &DualSVec64<K>) -> SVector<f64, K> {
     d.eps.0.unwrap_or_else(SVector::<f64, K>::zeros)
 }
 
-impl<M, C, P, const NX: usize, const NU: usize, const NG: usize> LglTranscription<M, C, P, NX, NU, NG>
+/// A one-direction dual seeded with derivative 1 (the final time's seed).
+fn seed1(v: f64) -> DualSVec64<1> {
+    DualSVec64::<1>::new(v, Derivative::some(SVector::<f64, 1>::new(1.0)))
+}
+
+/// The derivative part of a one-direction dual.
+fn eps1(d: &DualSVec64<1>) -> f64 {
+    d.eps.0.map_or(0.0, |e| e[0])
+}
+
+/// Set the first (`first`) or second hyper-dual direction on variable `v` of the ordering
+/// (x, u, [tf], p) used by the Hessian element blocks.
+fn set_dir<const NX: usize, const NU: usize, const NP: usize>(
+    xh: &mut SVector<HyperDual64, NX>,
+    uh: &mut SVector<HyperDual64, NU>,
+    tfh: &mut HyperDual64,
+    ph: &mut SVector<HyperDual64, NP>,
+    nt: usize,
+    v: usize,
+    first: bool,
+) {
+    let e = if v < NX {
+        &mut xh[v]
+    } else if v < NX + NU {
+        &mut uh[v - NX]
+    } else if v < NX + NU + nt {
+        tfh
+    } else {
+        &mut ph[v - NX - NU - nt]
+    };
+    if first {
+        e.eps1 = 1.0;
+    } else {
+        e.eps2 = 1.0;
+    }
+}
+
+impl<M, C, P, const NX: usize, const NU: usize, const NG: usize, const NP: usize>
+    LglTranscription<M, C, P, NX, NU, NG, NP>
 where
-    M: Dynamics<NX, NU>,
-    C: OcpCost<NX, NU>,
-    P: PathConstraints<NX, NU, NG>,
+    M: ParametricDynamics<NX, NU, NP>,
+    C: OcpCost<NX, NU, NP>,
+    P: PathConstraints<NX, NU, NG, NP>,
 {
     /// Transcribe `ocp` with `settings`.
     ///
     /// # Errors
     /// Invalid settings or problem data (including empty intersections of initial and state
     /// bounds).
-    pub fn new(ocp: Ocp<M, C, P, NX, NU, NG>, settings: &LglSettings) -> Result<Self, OcpError> {
+    pub fn new(ocp: Ocp<M, C, P, NX, NU, NG, NP>, settings: &LglSettings) -> Result<Self, OcpError> {
         settings.validate()?;
         ocp.validate()?;
         let n = settings.nodes;
         let lgl = Lgl::new(n)?;
+        let nt = usize::from(ocp.is_final_time_free());
+        let p_now = ocp.p_guess;
+        let tf_now = ocp.tf;
+        let np_nodes = if NG > 0 { n + 1 } else { 0 };
         let mut tr = Self {
             ocp,
             lgl,
             form: settings.form,
             n,
+            nt,
+            rho_terminal: settings.terminal_augmentation.unwrap_or(if nt > 0 || NP > 0 { 1.0 } else { 0.0 }),
             h: 0.0,
             t: vec![0.0; n + 1],
+            tf_now,
+            p_now,
             rows: Vec::new(),
             fk: vec![SVector::zeros(); n + 1],
             ak: vec![SMatrix::zeros(); n + 1],
             bk: vec![SMatrix::zeros(); n + 1],
+            ftk: vec![SVector::zeros(); if nt > 0 { n + 1 } else { 0 }],
+            pk: vec![SMatrix::zeros(); if NP > 0 { n + 1 } else { 0 }],
+            path_jac: vec![
+                PathJac {
+                    gx: SMatrix::zeros(),
+                    gu: SMatrix::zeros(),
+                    gt: SVector::zeros(),
+                    gp: SMatrix::zeros()
+                };
+                np_nodes
+            ],
+            omega: vec![SVector::zeros(); n + 1],
+            mu_path: vec![SVector::zeros(); np_nodes],
             lu: DenseLu::new(n * NX),
             jy: DMatrix::zeros(n * NX, n * NX),
         };
@@ -183,10 +298,14 @@ where
         Ok(())
     }
 
-    /// Change the horizon (node times move with it).
+    /// Change the horizon (node times move with it). With a free final time, `tf` is the new
+    /// initial guess of the final time: it must lie within the final-time bounds, and t0 must
+    /// stay below their lower end (move the bounds first with
+    /// [`set_final_time_bounds`](Self::set_final_time_bounds) to shift t0 past it).
     ///
     /// # Errors
-    /// Non-finite or empty horizon.
+    /// [`OcpError::InvalidSettings`]: a non-finite or empty horizon (`tf`), t0 ≥ tf_lo
+    /// (`tf_bounds`) or a guess outside the final-time bounds (`tf`).
     pub fn set_horizon(&mut self, t0: f64, tf: f64) -> Result<(), OcpError> {
         if !(t0.is_finite() && tf.is_finite() && tf > t0) {
             return Err(OcpError::InvalidSettings {
@@ -194,15 +313,87 @@ where
                 reason: format!("need finite t0 < tf, got t0 = {t0}, tf = {tf}"),
             });
         }
+        if let Some((lo, hi)) = self.ocp.tf_bounds {
+            check_tf_bounds(t0, lo, hi, Some(tf))?;
+        }
         self.ocp.t0 = t0;
         self.ocp.tf = tf;
+        self.set_times(tf);
+        Ok(())
+    }
+
+    /// Change the bounds of a free final time (the guess `ocp().tf` is clamped into them).
+    ///
+    /// # Errors
+    /// [`OcpError::InvalidSettings`] (`tf_bounds`) when the final time is fixed in this
+    /// problem, or for bounds that are not finite with t0 < lo ≤ hi.
+    pub fn set_final_time_bounds(&mut self, lo: f64, hi: f64) -> Result<(), OcpError> {
+        if self.nt == 0 {
+            return Err(OcpError::InvalidSettings {
+                field: "tf_bounds",
+                reason: "the final time is fixed in this problem (build it with `free_final_time`)".into(),
+            });
+        }
+        check_tf_bounds(self.ocp.t0, lo, hi, None)?;
+        self.ocp.tf_bounds = Some((lo, hi));
+        self.ocp.tf = self.ocp.tf.clamp(lo, hi);
+        Ok(())
+    }
+
+    /// Node times for the final time `tf` (t0 fixed).
+    fn set_times(&mut self, tf: f64) {
+        let t0 = self.ocp.t0;
+        self.tf_now = tf;
         self.h = 0.5 * (tf - t0);
         for (k, tau) in self.lgl.nodes().iter().enumerate() {
             self.t[k] = self.h * tau + 0.5 * (tf + t0);
         }
         self.t[0] = t0;
         self.t[self.n] = tf;
-        Ok(())
+    }
+
+    /// Move the node times to the final time held in w (free final time only).
+    #[inline]
+    fn sync(&mut self, w: &[f64]) {
+        if self.nt > 0 {
+            let tf = w[self.iw_tf()];
+            if tf != self.tf_now {
+                self.set_times(tf);
+            }
+        }
+    }
+
+    /// Reset the values `pack` writes for tf and p to the problem's guesses.
+    fn reset_guess(&mut self) {
+        if self.nt > 0 {
+            self.set_times(self.ocp.tf);
+        }
+        self.p_now = self.ocp.p_guess;
+    }
+
+    /// Set the values `pack` writes for tf (free final time only; clamped to its bounds) and
+    /// p (clamped to its bounds).
+    fn set_guess(&mut self, tf: f64, p: &SVector<f64, NP>) {
+        if let Some((lo, hi)) = self.ocp.tf_bounds {
+            self.set_times(tf.clamp(lo, hi));
+        }
+        self.p_now = SVector::<f64, NP>::from_fn(|i, _| p[i].clamp(self.ocp.p_lo[i], self.ocp.p_hi[i]));
+    }
+
+    /// The node time t_k(tf) and h(tf) = (tf − t0)/2 in any scalar type (for derivatives
+    /// with respect to a free final time); the same arithmetic as `set_times`.
+    #[inline]
+    fn time_at<S: crate::scalar::Scalar>(&self, k: usize, tf: S) -> (S, S) {
+        let t0 = cst::<S>(self.ocp.t0);
+        let h = (tf - t0) * cst::<S>(0.5);
+        let t = if k == 0 {
+            t0
+        } else if k == self.n {
+            tf
+        } else {
+            h * cst::<S>(self.lgl.nodes()[k]) + (tf + t0) * cst::<S>(0.5)
+        };
+        (t, h)
     }
 
     /// Fix the initial state x(t0) = x0 (for receding-horizon re-solves).
@@ -218,17 +409,30 @@ where
         self.check_x0_bounds()
     }
 
-    /// The problem.
-    pub fn ocp(&self) -> &Ocp<M, C, P, NX, NU, NG> {
+    /// The problem (with a free final time, `ocp().tf` is the guess of tf).
+    pub fn ocp(&self) -> &Ocp<M, C, P, NX, NU, NG, NP> {
         &self.ocp
     }
     /// The LGL data.
     pub fn lgl(&self) -> &Lgl {
         &self.lgl
     }
-    /// Node times t_k.
+    /// Node times t_k at the current final time (see [`final_time`](Self::final_time)).
     pub fn times(&self) -> &[f64] {
         &self.t
+    }
+    /// The current final time: the fixed one, or with a free final time the value of the last
+    /// evaluated point (after a solve, the solution's; before, the guess).
+    pub fn final_time(&self) -> f64 {
+        self.tf_now
+    }
+    /// The index of the final time in w, when it is free.
+    pub fn final_time_index(&self) -> Option<usize> {
+        (self.nt > 0).then(|| self.iw_tf())
+    }
+    /// The index in w of the first of the `NP` parameters (they are contiguous).
+    pub fn parameter_index(&self) -> usize {
+        self.iw_tf() + self.nt
     }
     /// The dynamics form.
     pub fn form(&self) -> Form {
@@ -237,6 +441,25 @@ where
 
     fn ny_(&self) -> usize {
         self.n * NX
+    }
+    /// Index into w of the final time (when free) — the parameters follow it.
+    #[inline]
+    fn iw_tf(&self) -> usize {
+        NX + (self.n + 1) * NU
+    }
+    /// Index into z of the final time (when free).
+    #[inline]
+    fn z_tf(&self) -> usize {
+        self.ny_() + self.iw_tf()
+    }
+    /// Index into z of parameter m.
+    #[inline]
+    fn z_p(&self, m: usize) -> usize {
+        self.ny_() + self.iw_tf() + self.nt + m
+    }
+    fn node_p(&self, w: &[f64]) -> SVector<f64, NP> {
+        let i0 = self.iw_tf() + self.nt;
+        SVector::<f64, NP>::from_column_slice(&w[i0..i0 + NP])
     }
     /// Index into z = (y, w) of state component i at node k.
     #[inline]
@@ -259,8 +482,15 @@ where
         SVector::<f64, NU>::from_column_slice(&w[NX + k * NU..NX + (k + 1) * NU])
     }
 
-    /// Pack nodal states and controls into (y, w).
+    /// Pack nodal states and controls into (y, w), with the current final time
+    /// ([`final_time`](Self::final_time), when free) and parameter values (the guess, or the
+    /// previous solution's after a warm start).
     pub fn pack(&self, x: &[SVector<f64, NX>], u: &[SVector<f64, NU>], y: &mut [f64], w: &mut [f64]) {
+        if self.nt > 0 {
+            w[self.iw_tf()] = self.tf_now;
+        }
+        let i0 = self.iw_tf() + self.nt;
+        w[i0..i0 + NP].copy_from_slice(self.p_now.as_slice());
         w[..NX].copy_from_slice(x[0].as_slice());
         for k in 1..=self.n {
             y[(k - 1) * NX..k * NX].copy_from_slice(x[k].as_slice());
@@ -275,6 +505,16 @@ where
         let x = (0..=self.n).map(|k| self.node_x(y, w, k)).collect();
         let u = (0..=self.n).map(|k| self.node_u(w, k)).collect();
         (x, u)
+    }
+
+    /// The final time held in w (the fixed one when it is not free).
+    pub fn final_time_of(&self, w: &[f64]) -> f64 {
+        if self.nt > 0 { w[self.iw_tf()] } else { self.ocp.tf }
+    }
+
+    /// The parameters held in w.
+    pub fn parameters_of(&self, w: &[f64]) -> SVector<f64, NP> {
+        self.node_p(w)
     }
 
     fn g_value(&self, row: GRow, y: &[f64], w: &[f64], fvals: &[SVector<f64, NX>]) -> f64 {
@@ -292,7 +532,7 @@ where
             GRow::Path(k, r) => {
                 let x = self.node_x(y, w, k);
                 let u = self.node_u(w, k);
-                self.ocp.path.g(self.t[k], &x, &u)[r]
+                self.ocp.path.g(self.t[k], &x, &u, &self.node_p(w))[r]
             }
             GRow::StateBox(k, i) => y[(k - 1) * NX + i],
         }
@@ -303,18 +543,18 @@ fn finite(v: &[f64], what: &'static str) -> Result<(), OcpError> {
     if v.iter().all(|x| x.is_finite()) { Ok(()) } else { Err(OcpError::NonFinite { what }) }
 }
 
-impl<M, C, P, const NX: usize, const NU: usize, const NG: usize> CondensedNlp
-    for LglTranscription<M, C, P, NX, NU, NG>
+impl<M, C, P, const NX: usize, const NU: usize, const NG: usize, const NP: usize> CondensedNlp
+    for LglTranscription<M, C, P, NX, NU, NG, NP>
 where
-    M: Dynamics<NX, NU>,
-    C: OcpCost<NX, NU>,
-    P: PathConstraints<NX, NU, NG>,
+    M: ParametricDynamics<NX, NU, NP>,
+    C: OcpCost<NX, NU, NP>,
+    P: PathConstraints<NX, NU, NG, NP>,
 {
     fn ny(&self) -> usize {
         self.ny_()
     }
     fn nw(&self) -> usize {
-        NX + (self.n + 1) * NU
+        NX + (self.n + 1) * NU + self.nt + NP
     }
     fn ng(&self) -> usize {
         self.rows.len()
@@ -330,6 +570,13 @@ where
                 hi[NX + k * NU + j] = self.ocp.u_hi[j];
             }
         }
+        if let Some((l, h)) = self.ocp.tf_bounds {
+            lo[self.iw_tf()] = l;
+            hi[self.iw_tf()] = h;
+        }
+        let i0 = self.iw_tf() + self.nt;
+        lo[i0..i0 + NP].copy_from_slice(self.ocp.p_lo.as_slice());
+        hi[i0..i0 + NP].copy_from_slice(self.ocp.p_hi.as_slice());
     }
     fn g_bounds(&self, lo: &mut [f64], hi: &mut [f64]) {
         for (r, row) in self.rows.iter().enumerate() {
@@ -347,15 +594,17 @@ where
     }
 
     fn eval(&mut self, y: &[f64], w: &[f64], c: &mut [f64], g: &mut [f64]) -> Result<f64, OcpError> {
+        self.sync(w);
         let n = self.n;
+        let p = self.node_p(w);
         let mut cost = 0.0;
         for k in 0..=n {
             let x = self.node_x(y, w, k);
             let u = self.node_u(w, k);
-            self.fk[k] = self.ocp.model.f(self.t[k], &x, &u);
-            cost += self.h * self.lgl.weights()[k] * self.ocp.cost.lagrange(self.t[k], &x, &u);
+            self.fk[k] = self.ocp.model.f_p(self.t[k], &x, &u, &p);
+            cost += self.h * self.lgl.weights()[k] * self.ocp.cost.lagrange_p(self.t[k], &x, &u, &p);
         }
-        cost += self.ocp.cost.mayer(self.t[n], &self.node_x(y, w, n));
+        cost += self.ocp.cost.mayer_p(self.t[n], &self.node_x(y, w, n), &p);
         match self.form {
             Form::Integral => {
                 let im = self.lgl.int_matrix();
@@ -401,13 +650,11 @@ where
         jw: &mut DMatrix<f64>,
         gjac: &mut DMatrix<f64>,
     ) -> Result<bool, OcpError> {
+        self.sync(w);
         let n = self.n;
+        let p = self.node_p(w);
         grad.iter_mut().for_each(|v| *v = 0.0);
         gjac.fill(0.0);
-        let mut path_jac: Vec<(SMatrix<f64, NG, NX>, SMatrix<f64, NG, NU>)> = Vec::new();
-        if NG > 0 {
-            path_jac.reserve(n + 1);
-        }
         for k in 0..=n {
             let x = self.node_x(y, w, k);
             let u = self.node_u(w, k);
@@ -416,9 +663,10 @@ where
             // Seed x.
             let xd = seed(&x);
             let ul = u.map(DualSVec64::<NX>::from_re);
+            let pl = p.map(DualSVec64::<NX>::from_re);
             let td: DualSVec64<NX> = cst(tk);
-            let fx = self.ocp.model.f(td, &xd, &ul);
-            let lx = self.ocp.cost.lagrange(td, &xd, &ul);
+            let fx = self.ocp.model.f_p(td, &xd, &ul, &pl);
+            let lx = self.ocp.cost.lagrange_p(td, &xd, &ul, &pl);
             for i in 0..NX {
                 self.fk[k][i] = fx[i].re;
                 let e = eps(&fx[i]);
@@ -433,9 +681,10 @@ where
             // Seed u.
             let xl = x.map(DualSVec64::<NU>::from_re);
             let ud = seed(&u);
+            let plu = p.map(DualSVec64::<NU>::from_re);
             let tu: DualSVec64<NU> = cst(tk);
-            let fu = self.ocp.model.f(tu, &xl, &ud);
-            let lu = self.ocp.cost.lagrange(tu, &xl, &ud);
+            let fu = self.ocp.model.f_p(tu, &xl, &ud, &plu);
+            let lu = self.ocp.cost.lagrange_p(tu, &xl, &ud, &plu);
             for i in 0..NX {
                 let e = eps(&fu[i]);
                 for m in 0..NU {
@@ -447,25 +696,81 @@ where
                 grad[self.ui(k, m)] += wk * gu[m];
             }
             if NG > 0 {
-                let gxv = self.ocp.path.g(td, &xd, &ul);
-                let guv = self.ocp.path.g(tu, &xl, &ud);
-                let mut gx = SMatrix::<f64, NG, NX>::zeros();
-                let mut gu = SMatrix::<f64, NG, NU>::zeros();
+                let gxv = self.ocp.path.g(td, &xd, &ul, &pl);
+                let guv = self.ocp.path.g(tu, &xl, &ud, &plu);
+                let pj = &mut self.path_jac[k];
                 for r in 0..NG {
-                    gx.set_row(r, &eps(&gxv[r]).transpose());
-                    gu.set_row(r, &eps(&guv[r]).transpose());
+                    pj.gx.set_row(r, &eps(&gxv[r]).transpose());
+                    pj.gu.set_row(r, &eps(&guv[r]).transpose());
                 }
-                path_jac.push((gx, gu));
+            }
+            // Seed p (skipped at compile time without parameters).
+            if NP > 0 {
+                let xp = x.map(DualSVec64::<NP>::from_re);
+                let up = u.map(DualSVec64::<NP>::from_re);
+                let pd = seed(&p);
+                let tp: DualSVec64<NP> = cst(tk);
+                let fp = self.ocp.model.f_p(tp, &xp, &up, &pd);
+                for i in 0..NX {
+                    self.pk[k].set_row(i, &eps(&fp[i]).transpose());
+                }
+                let gl = eps(&self.ocp.cost.lagrange_p(tp, &xp, &up, &pd));
+                for m in 0..NP {
+                    grad[self.z_p(m)] += wk * gl[m];
+                }
+                if NG > 0 {
+                    let gpv = self.ocp.path.g(tp, &xp, &up, &pd);
+                    for r in 0..NG {
+                        self.path_jac[k].gp.set_row(r, &eps(&gpv[r]).transpose());
+                    }
+                }
+            }
+            // Seed tf (free final time): t_k and h depend on it.
+            if self.nt > 0 {
+                let (tt, ht) = self.time_at(k, seed1(self.tf_now));
+                let x1 = x.map(DualSVec64::<1>::from_re);
+                let u1 = u.map(DualSVec64::<1>::from_re);
+                let p1 = p.map(DualSVec64::<1>::from_re);
+                let ft = self.ocp.model.f_p(tt, &x1, &u1, &p1);
+                for i in 0..NX {
+                    self.ftk[k][i] = eps1(&(ft[i] * ht));
+                }
+                let lt = self.ocp.cost.lagrange_p(tt, &x1, &u1, &p1) * ht * self.lgl.weights()[k];
+                let z = self.z_tf();
+                grad[z] += eps1(&lt);
+                if NG > 0 {
+                    let gtv = self.ocp.path.g(tt, &x1, &u1, &p1);
+                    for r in 0..NG {
+                        self.path_jac[k].gt[r] = eps1(&gtv[r]);
+                    }
+                }
             }
         }
         // Mayer term.
         {
             let xn = self.node_x(y, w, n);
             let td: DualSVec64<NX> = cst(self.t[n]);
-            let phi = self.ocp.cost.mayer(td, &seed(&xn));
+            let phi = self.ocp.cost.mayer_p(td, &seed(&xn), &p.map(DualSVec64::<NX>::from_re));
             let gp = eps(&phi);
             for l in 0..NX {
                 grad[self.xi(n, l)] += gp[l];
+            }
+            if NP > 0 {
+                let tp: DualSVec64<NP> = cst(self.t[n]);
+                let phi = self.ocp.cost.mayer_p(tp, &xn.map(DualSVec64::<NP>::from_re), &seed(&p));
+                let gp = eps(&phi);
+                for m in 0..NP {
+                    grad[self.z_p(m)] += gp[m];
+                }
+            }
+            if self.nt > 0 {
+                let phi = self.ocp.cost.mayer_p(
+                    seed1(self.tf_now),
+                    &xn.map(DualSVec64::<1>::from_re),
+                    &p.map(DualSVec64::<1>::from_re),
+                );
+                let z = self.z_tf();
+                grad[z] += eps1(&phi);
             }
         }
         finite(grad, "cost gradient")?;
@@ -497,6 +802,20 @@ where
                                 jw[(r0 + i, NX + j * NU + m)] += c * self.bk[j][(i, m)];
                             }
                         }
+                        if NP > 0 {
+                            let ip = self.iw_tf() + self.nt;
+                            for i in 0..NX {
+                                for m in 0..NP {
+                                    jw[(r0 + i, ip + m)] += c * self.pk[j][(i, m)];
+                                }
+                            }
+                        }
+                        if self.nt > 0 {
+                            let it = self.iw_tf();
+                            for i in 0..NX {
+                                jw[(r0 + i, it)] -= im[(k - 1, j)] * self.ftk[j][i];
+                            }
+                        }
                     }
                 }
             }
@@ -514,6 +833,13 @@ where
                         }
                         for m in 0..NU {
                             jw[(r0 + i, NX + k * NU + m)] -= h * self.bk[k][(i, m)];
+                        }
+                        let ip = self.iw_tf() + self.nt;
+                        for m in 0..NP {
+                            jw[(r0 + i, ip + m)] -= h * self.pk[k][(i, m)];
+                        }
+                        if self.nt > 0 {
+                            jw[(r0 + i, self.iw_tf())] -= self.ftk[k][i];
                         }
                     }
                 }
@@ -533,16 +859,28 @@ where
                     for m in 0..NU {
                         gjac[(r, self.ui(0, m))] -= h * self.bk[0][(i, m)];
                     }
+                    for m in 0..NP {
+                        gjac[(r, self.z_p(m))] -= h * self.pk[0][(i, m)];
+                    }
+                    if self.nt > 0 {
+                        gjac[(r, self.z_tf())] -= self.ftk[0][i];
+                    }
                 }
                 GRow::Terminal(i) => gjac[(r, self.xi(n, i))] = 1.0,
                 GRow::StateBox(k, i) => gjac[(r, self.xi(k, i))] = 1.0,
                 GRow::Path(k, q) => {
-                    let (gx, gu) = &path_jac[k];
+                    let pj = &self.path_jac[k];
                     for l in 0..NX {
-                        gjac[(r, self.xi(k, l))] = gx[(q, l)];
+                        gjac[(r, self.xi(k, l))] = pj.gx[(q, l)];
                     }
                     for m in 0..NU {
-                        gjac[(r, self.ui(k, m))] = gu[(q, m)];
+                        gjac[(r, self.ui(k, m))] = pj.gu[(q, m)];
+                    }
+                    for m in 0..NP {
+                        gjac[(r, self.z_p(m))] = pj.gp[(q, m)];
+                    }
+                    if self.nt > 0 {
+                        gjac[(r, self.z_tf())] = pj.gt[q];
                     }
                 }
             }
@@ -563,7 +901,14 @@ where
 
     fn hess_blocks(&self) -> Vec<Vec<usize>> {
         (0..=self.n)
-            .map(|k| (0..NX).map(|i| self.xi(k, i)).chain((0..NU).map(|j| self.ui(k, j))).collect())
+            .map(|k| {
+                (0..NX)
+                    .map(|i| self.xi(k, i))
+                    .chain((0..NU).map(|j| self.ui(k, j)))
+                    .chain((0..self.nt).map(|_| self.z_tf()))
+                    .chain((0..NP).map(|m| self.z_p(m)))
+                    .collect()
+            })
             .collect()
     }
 
@@ -575,16 +920,23 @@ where
         mu: &[f64],
         blocks: &mut [DMatrix<f64>],
     ) -> Result<(), OcpError> {
+        self.sync(w);
         let n = self.n;
         let h = self.h;
-        // Weights ω_j on f at node j.
-        let mut omega = vec![SVector::<f64, NX>::zeros(); n + 1];
+        let nt = self.nt;
+        let free = nt > 0;
+        let p = self.node_p(w);
+        // Weights ω_j on f at node j. With a fixed final time they include h; with a free one
+        // h(tf) is applied inside the hyper-dual evaluation (it depends on tf).
+        let hfac = if free { 1.0 } else { h };
+        let omega = &mut self.omega;
+        omega.iter_mut().for_each(|o| o.fill(0.0));
         match self.form {
             Form::Integral => {
                 let im = self.lgl.int_matrix();
                 for j in 0..=n {
                     for k in 1..=n {
-                        let c = -h * im[(k - 1, j)];
+                        let c = -hfac * im[(k - 1, j)];
                         for i in 0..NX {
                             omega[j][i] += c * lambda[(k - 1) * NX + i];
                         }
@@ -594,60 +946,69 @@ where
             Form::Differential => {
                 for k in 1..=n {
                     for i in 0..NX {
-                        omega[k][i] = -h * lambda[(k - 1) * NX + i];
+                        omega[k][i] = -hfac * lambda[(k - 1) * NX + i];
                     }
                 }
             }
         }
-        let mut mu_path = vec![SVector::<f64, NG>::zeros(); if NG > 0 { n + 1 } else { 0 }];
+        self.mu_path.iter_mut().for_each(|m| m.fill(0.0));
         for (r, row) in self.rows.iter().enumerate() {
             match *row {
-                GRow::Row0(i) => omega[0][i] += -h * mu[r],
-                GRow::Path(k, q) => mu_path[k][q] += mu[r],
+                GRow::Row0(i) => self.omega[0][i] += -hfac * mu[r],
+                GRow::Path(k, q) => self.mu_path[k][q] += mu[r],
                 _ => {}
             }
         }
-        let nv = NX + NU;
+        // Element variables of node k: (x_k, u_k, [tf], p).
+        let nv = NX + NU + nt + NP;
         for k in 0..=n {
             let x = self.node_x(y, w, k);
             let u = self.node_u(w, k);
             let tk = self.t[k];
             let wk = h * self.lgl.weights()[k];
             let blk = &mut blocks[k];
-            for p in 0..nv {
-                for q in p..nv {
+            for a in 0..nv {
+                for b in a..nv {
                     let mut xh = x.map(HyperDual64::from_re);
                     let mut uh = u.map(HyperDual64::from_re);
-                    let set = |xh: &mut SVector<HyperDual64, NX>,
-                               uh: &mut SVector<HyperDual64, NU>,
-                               v: usize,
-                               first: bool| {
-                        let e = if v < NX { &mut xh[v] } else { &mut uh[v - NX] };
-                        if first {
-                            e.eps1 = 1.0;
-                        } else {
-                            e.eps2 = 1.0;
-                        }
-                    };
-                    set(&mut xh, &mut uh, p, true);
-                    set(&mut xh, &mut uh, q, false);
-                    let th: HyperDual64 = cst(tk);
-                    let fv = self.ocp.model.f(th, &xh, &uh);
-                    let mut s = self.ocp.cost.lagrange(th, &xh, &uh) * wk;
+                    let mut tfh = HyperDual64::from_re(self.tf_now);
+                    let mut ph = p.map(HyperDual64::from_re);
+                    set_dir(&mut xh, &mut uh, &mut tfh, &mut ph, nt, a, true);
+                    set_dir(&mut xh, &mut uh, &mut tfh, &mut ph, nt, b, false);
+                    let (th, hh) = if free { self.time_at(k, tfh) } else { (cst(tk), cst(h)) };
+                    let fv = self.ocp.model.f_p(th, &xh, &uh, &ph);
+                    let lag = self.ocp.cost.lagrange_p(th, &xh, &uh, &ph);
+                    let mut s = if free { lag * (hh * self.lgl.weights()[k]) } else { lag * wk };
                     for i in 0..NX {
-                        s += fv[i] * omega[k][i];
+                        if free {
+                            s += fv[i] * (hh * self.omega[k][i]);
+                        } else {
+                            s += fv[i] * self.omega[k][i];
+                        }
                     }
                     if NG > 0 {
-                        let gv = self.ocp.path.g(th, &xh, &uh);
+                        let gv = self.ocp.path.g(th, &xh, &uh, &ph);
                         for r in 0..NG {
-                            s += gv[r] * mu_path[k][r];
+                            s += gv[r] * self.mu_path[k][r];
                         }
                     }
-                    if k == n && p < NX && q < NX {
-                        s += self.ocp.cost.mayer(th, &xh);
+                    // Φ(tf, x_N, p) does not depend on u.
+                    let is_u = |v: usize| (NX..NX + NU).contains(&v);
+                    if k == n && !is_u(a) && !is_u(b) {
+                        s += self.ocp.cost.mayer_p(if free { tfh } else { th }, &xh, &ph);
                     }
-                    blk[(p, q)] = s.eps1eps2;
-                    blk[(q, p)] = s.eps1eps2;
+                    blk[(a, b)] = s.eps1eps2;
+                    blk[(b, a)] = s.eps1eps2;
+                }
+            }
+            // Augmented-Lagrangian curvature on the terminal equalities (see `LglSettings`).
+            if k == n && self.rho_terminal > 0.0 {
+                for row in &self.rows {
+                    if let GRow::Terminal(i) = *row
+                        && self.ocp.xf_lo[i] == self.ocp.xf_hi[i]
+                    {
+                        blk[(i, i)] += self.rho_terminal;
+                    }
                 }
             }
             finite(blk.as_slice(), "Lagrangian Hessian")?;
@@ -656,9 +1017,10 @@ where
     }
 }
 
-/// The solution of an LGL solve: nodal values and the solver's report.
+/// The solution of an LGL solve: nodal values, the final time and parameters, and the
+/// solver's report.
 #[derive(Clone, Debug)]
-pub struct LglSolution<const NX: usize, const NU: usize> {
+pub struct LglSolution<const NX: usize, const NU: usize, const NP: usize = 0> {
     /// How the SQP ended.
     pub status: Status,
     /// Objective J.
@@ -671,6 +1033,11 @@ pub struct LglSolution<const NX: usize, const NU: usize> {
     pub report: SqpReport,
     /// Node times t_k (time units of the model).
     pub t: Vec<f64>,
+    /// The final time (time units of the model): the optimal one when it is free, else the
+    /// fixed one; equal to the last node time.
+    pub tf: f64,
+    /// The static parameters (optimal values; empty when `NP = 0`).
+    pub p: SVector<f64, NP>,
     /// States at the nodes.
     pub x: Vec<SVector<f64, NX>>,
     /// Controls at the nodes.
@@ -681,12 +1048,12 @@ pub struct LglSolution<const NX: usize, const NU: usize> {
     pub lambda: Vec<f64>,
     /// Multipliers of the general constraints (terminal, path, state bounds).
     pub mu: Vec<f64>,
-    /// Multipliers of the bounds on (x_0, u_0..u_N).
+    /// Multipliers of the bounds on w = (x_0, u_0..u_N, \[t_f\], p).
     pub nu: Vec<f64>,
     bary: Vec<f64>,
 }
 
-impl<const NX: usize, const NU: usize> LglSolution<NX, NU> {
+impl<const NX: usize, const NU: usize, const NP: usize> LglSolution<NX, NU, NP> {
     /// The largest KKT residual (primal, dual, complementarity).
     pub fn kkt(&self) -> f64 {
         self.report.kkt()
@@ -724,47 +1091,72 @@ impl<const NX: usize, const NU: usize> LglSolution<NX, NU> {
 
 /// The LGL pseudospectral solver: a transcription plus an SQP workspace, reusable for
 /// repeated (warm-started) solves.
-pub struct LglSolver<M, C, P, const NX: usize, const NU: usize, const NG: usize> {
-    tr: LglTranscription<M, C, P, NX, NU, NG>,
+pub struct LglSolver<M, C, P, const NX: usize, const NU: usize, const NG: usize, const NP: usize = 0> {
+    tr: LglTranscription<M, C, P, NX, NU, NG, NP>,
     sqp: SqpSolver,
 }
 
-impl<M, C, P, const NX: usize, const NU: usize, const NG: usize> std::fmt::Debug
-    for LglSolver<M, C, P, NX, NU, NG>
+impl<M, C, P, const NX: usize, const NU: usize, const NG: usize, const NP: usize> std::fmt::Debug
+    for LglSolver<M, C, P, NX, NU, NG, NP>
 {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("LglSolver").field("tr", &self.tr).field("sqp", &self.sqp).finish()
     }
 }
 
-impl<M, C, P, const NX: usize, const NU: usize, const NG: usize> LglSolver<M, C, P, NX, NU, NG>
+impl<M, C, P, const NX: usize, const NU: usize, const NG: usize, const NP: usize>
+    LglSolver<M, C, P, NX, NU, NG, NP>
 where
-    M: Dynamics<NX, NU>,
-    C: OcpCost<NX, NU>,
-    P: PathConstraints<NX, NU, NG>,
+    M: ParametricDynamics<NX, NU, NP>,
+    C: OcpCost<NX, NU, NP>,
+    P: PathConstraints<NX, NU, NG, NP>,
 {
     /// Transcribe `ocp` and allocate the solver.
     ///
     /// # Errors
     /// Invalid settings or problem data.
-    pub fn new(ocp: Ocp<M, C, P, NX, NU, NG>, lgl: LglSettings, sqp: SqpSettings) -> Result<Self, OcpError> {
+    pub fn new(
+        ocp: Ocp<M, C, P, NX, NU, NG, NP>,
+        lgl: LglSettings,
+        sqp: SqpSettings,
+    ) -> Result<Self, OcpError> {
         let tr = LglTranscription::new(ocp, &lgl)?;
         let sqp = SqpSolver::new(&tr, sqp)?;
         Ok(Self { tr, sqp })
     }
 
     /// The transcription.
-    pub fn transcription(&self) -> &LglTranscription<M, C, P, NX, NU, NG> {
+    pub fn transcription(&self) -> &LglTranscription<M, C, P, NX, NU, NG, NP> {
         &self.tr
     }
 
     /// Change the horizon (keeps the current primal values per node; multipliers are
-    /// re-estimated on the next solve unless the horizon is changed back).
+    /// re-estimated on the next solve unless the horizon is changed back). With a free final
+    /// time, `tf` is the guess for [`solve_cold`](Self::solve_cold) and
+    /// [`solve_from`](Self::solve_from) (it must lie within the final-time bounds, and t0 below
+    /// them); [`solve_warm`](Self::solve_warm) starts from the previous solution's tf instead.
     ///
     /// # Errors
-    /// Non-finite or empty horizon.
+    /// As [`LglTranscription::set_horizon`].
     pub fn set_horizon(&mut self, t0: f64, tf: f64) -> Result<(), OcpError> {
         self.tr.set_horizon(t0, tf)
+    }
+
+    /// Change the bounds of a free final time (both finite, t0 < lo < hi; the guess is clamped
+    /// into them).
+    ///
+    /// # Errors
+    /// As [`LglTranscription::set_final_time_bounds`]; [`OcpError::Dimension`] when lo = hi
+    /// would fix a final time that was free (build a new solver for that).
+    pub fn set_final_time_bounds(&mut self, lo: f64, hi: f64) -> Result<(), OcpError> {
+        let (old, old_tf) = (self.tr.ocp.tf_bounds, self.tr.ocp.tf);
+        self.tr.set_final_time_bounds(lo, hi)?;
+        let r = self.sqp.refresh_bounds(&self.tr);
+        if r.is_err() {
+            self.tr.ocp.tf_bounds = old;
+            self.tr.ocp.tf = old_tf;
+        }
+        r
     }
 
     /// Fix a new initial state.
@@ -778,11 +1170,12 @@ where
 
     /// Solve from the default guess: states linearly interpolated between the initial and the
     /// terminal conditions (midpoints of finite bounds, else the initial value), controls at
-    /// the midpoint of their bounds or, with an infinite side, 0 clamped to the bounds.
+    /// the midpoint of their bounds or, with an infinite side, 0 clamped to the bounds; a free
+    /// final time at the problem's guess `tf`, the parameters at their guess.
     ///
     /// # Errors
     /// As [`SqpSolver::solve`].
-    pub fn solve_cold(&mut self) -> Result<LglSolution<NX, NU>, OcpError> {
+    pub fn solve_cold(&mut self) -> Result<LglSolution<NX, NU, NP>, OcpError> {
         let o = self.tr.ocp();
         let mid = |lo: f64, hi: f64, other: f64| {
             if lo.is_finite() && hi.is_finite() {
@@ -802,7 +1195,8 @@ where
         self.solve_from(|t| x0 + (xf - x0) * ((t - t0) / (tf - t0)), |_| u)
     }
 
-    /// Solve from a guess given as functions of time (multipliers reset).
+    /// Solve from a guess given as functions of time on the guessed horizon (multipliers
+    /// reset; a free final time at the problem's guess `tf`, the parameters at their guess).
     ///
     /// # Errors
     /// As [`SqpSolver::solve`].
@@ -810,7 +1204,8 @@ where
         &mut self,
         x: impl Fn(f64) -> SVector<f64, NX>,
         u: impl Fn(f64) -> SVector<f64, NU>,
-    ) -> Result<LglSolution<NX, NU>, OcpError> {
+    ) -> Result<LglSolution<NX, NU, NP>, OcpError> {
+        self.tr.reset_guess();
         let xs: Vec<_> = self.tr.times().iter().map(|&t| x(t)).collect();
         let us: Vec<_> = self.tr.times().iter().map(|&t| u(t)).collect();
         self.tr.pack(&xs, &us, &mut self.sqp.y, &mut self.sqp.w);
@@ -818,13 +1213,18 @@ where
         self.run()
     }
 
-    /// Warm start from a previous solution: primal values resampled at the current nodes by
-    /// its interpolating polynomials, its multipliers μ, ν (and λ when the nodes are the same;
+    /// Warm start from a previous solution: its final time (when free) and parameters
+    /// (clamped to their bounds), primal values resampled at the resulting nodes by its
+    /// interpolating polynomials, its multipliers μ, ν (and λ when the nodes are the same;
     /// else λ is re-estimated). Then solve.
     ///
     /// # Errors
     /// As [`SqpSolver::solve`].
-    pub fn solve_warm(&mut self, prev: &LglSolution<NX, NU>) -> Result<LglSolution<NX, NU>, OcpError> {
+    pub fn solve_warm(
+        &mut self,
+        prev: &LglSolution<NX, NU, NP>,
+    ) -> Result<LglSolution<NX, NU, NP>, OcpError> {
+        self.tr.set_guess(prev.tf, &prev.p);
         let same = prev.t.len() == self.tr.times().len()
             && prev.t.first() == self.tr.times().first()
             && prev.t.last() == self.tr.times().last();
@@ -846,10 +1246,14 @@ where
         self.run()
     }
 
-    fn run(&mut self) -> Result<LglSolution<NX, NU>, OcpError> {
+    fn run(&mut self) -> Result<LglSolution<NX, NU, NP>, OcpError> {
         let start = Instant::now();
         let report = self.sqp.solve(&mut self.tr)?;
         let solve_ms = start.elapsed().as_secs_f64() * 1e3;
+        // Node times at the solution's final time; the parameters it found.
+        self.tr.sync(&self.sqp.w);
+        let p = self.tr.node_p(&self.sqp.w);
+        self.tr.p_now = p;
         let (x, u) = self.tr.unpack(&self.sqp.y, &self.sqp.w);
         Ok(LglSolution {
             status: report.status,
@@ -858,6 +1262,8 @@ where
             solve_ms,
             report,
             t: self.tr.times().to_vec(),
+            tf: self.tr.final_time(),
+            p,
             x,
             u,
             stats: self.sqp.stats.clone(),

@@ -91,6 +91,26 @@ fn time_plus_energy_matches_the_analytic_optimum() {
     }
 }
 
+#[test]
+fn terminal_augmentation_does_not_move_the_solution() {
+    // ρ only adds curvature off the terminal manifold: the optimum is the same for any ρ
+    // large enough to make the reduced Hessian positive definite (here ρ ≤ 0.5 is not: the
+    // SQP then convexifies and crawls, 100 iterations without converging).
+    let tf_star = 18f64.powf(0.25);
+    let mut tfs = Vec::new();
+    for rho in [None, Some(3.0), Some(10.0), Some(30.0)] {
+        let settings = LglSettings { terminal_augmentation: rho, ..lgl(10, Form::Integral) };
+        let mut s =
+            LglSolver::new(time_energy(1.0), settings, SqpSettings { tol_dual: 1e-10, ..sqp() }).unwrap();
+        let sol = s.solve_cold().unwrap();
+        println!("ρ = {rho:?}: t_f = {:.12}, {} iterations", sol.tf, sol.iterations);
+        assert_eq!(sol.status, Status::Converged, "ρ = {rho:?}");
+        assert!(sol.iterations <= 30, "ρ = {rho:?}: {} iterations", sol.iterations);
+        tfs.push(sol.tf);
+    }
+    assert!(tfs.iter().all(|t| (t - tf_star).abs() < 1e-8 * tf_star), "{tfs:?}");
+}
+
 /// Minimum time, |u| ≤ 1, from (x0, 0) to rest at the origin: bang-bang u = −1 then +1,
 /// switching at t_f/2, t_f* = 2√x0.
 fn min_time(x0: f64) -> Ocp<DoubleIntegrator, TimeEnergy, gnc::ocp::NoPath, 2, 1, 0> {
@@ -222,6 +242,13 @@ fn free_final_time_input_errors_name_the_field() {
     assert!(matches!(s.set_final_time_bounds(3.0, 3.0), Err(OcpError::Dimension { .. })));
     assert_eq!(s.transcription().ocp().tf_bounds, Some((2.0, 5.0)));
     assert_eq!(s.solve_cold().unwrap().status, Status::Converged);
+    // The augmentation weight is checked.
+    let ocp = base().free_final_time(2.0, 5.0).build().unwrap();
+    let bad = LglSettings { terminal_augmentation: Some(-1.0), ..lgl(8, Form::Integral) };
+    assert!(matches!(
+        LglSolver::new(ocp, bad, sqp()),
+        Err(OcpError::InvalidSettings { field: "terminal_augmentation", .. })
+    ));
     // A fixed-time problem has no final-time bounds to move.
     let fixed = base().build().unwrap();
     let mut s = LglSolver::new(fixed, lgl(8, Form::Integral), SqpSettings::default()).unwrap();

@@ -61,7 +61,10 @@ pub struct LglSettings {
     /// which the SQP would otherwise convexify by a multiple of the identity at the cost of
     /// its superlinear convergence. That happens with a free final time or parameters, which
     /// couple every node to the dynamics bilinearly (h(t_f)·f, p·x): J = t_f + ½∫u² on the
-    /// double integrator takes 94 SQP iterations without it and 17 with ρ = 1.
+    /// double integrator (N = 8) does not converge in 100 SQP iterations without it (94 with
+    /// the exact Hessian from the start) and takes 17 with ρ = 1. ρ must exceed that negative
+    /// curvature (there ρ ≤ 0.5 does not; 1 to 30 all work), and it is not scale-invariant:
+    /// for a problem whose cost and states are far from unit scale, set it explicitly.
     /// `None` (the default): ρ = 1 when the final time is free or `NP > 0`, else 0 (so
     /// fixed-time problems without parameters are solved exactly as before).
     pub terminal_augmentation: Option<f64>,

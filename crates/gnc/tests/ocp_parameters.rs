@@ -158,6 +158,79 @@ fn drift_parameter_with_a_control() {
     }
 }
 
+/// ẍ = u + p: a double integrator with a constant acceleration p chosen with the control.
+struct DriftDi;
+impl ParametricDynamics<2, 1, 1> for DriftDi {
+    fn f_p<S: Scalar>(
+        &self,
+        _t: S,
+        x: &SVector<S, 2>,
+        u: &SVector<S, 1>,
+        p: &SVector<S, 1>,
+    ) -> SVector<S, 2> {
+        SVector::<S, 2>::new(x[1], u[0] + p[0])
+    }
+}
+/// J = t_f + ½∫u² dt + ½c p².
+struct TimeEnergyDrift(f64);
+impl OcpCost<2, 1, 1> for TimeEnergyDrift {
+    fn lagrange<S: Scalar>(&self, _t: S, _x: &SVector<S, 2>, u: &SVector<S, 1>) -> S {
+        u[0] * u[0] * cst::<S>(0.5)
+    }
+    fn mayer_p<S: Scalar>(&self, tf: S, _xf: &SVector<S, 2>, p: &SVector<S, 1>) -> S {
+        tf + p[0] * p[0] * cst::<S>(0.5 * self.0)
+    }
+}
+
+#[test]
+fn free_final_time_and_a_parameter_together() {
+    // From rest to (x, v) = (1, 1). With w = u + p the total acceleration, ½∫u² =
+    // ½∫w² − p∫w + ½T p² and ∫w = v(T) = 1, so p and w decouple: p* = 1/(T + c), and
+    // min ½∫w² = 6(1 − T/2)²/T³ + 1/(2T) (rest-to-(1, 1) minimum energy, linear w). Hence
+    // J(T) = T + 6(1 − T/2)²/T³ + 1/(2T) − 1/(2(T + c)), minimised by bisection on J'(T)
+    // (one sign change on [0.5, 5]); cubic state, linear control: the transcription is exact.
+    let c = 0.5;
+    let dj = |t: f64| {
+        let a = 1.0 - t / 2.0;
+        1.0 - 6.0 * a / t.powi(3) - 18.0 * a * a / t.powi(4) - 0.5 / (t * t) + 0.5 / (t + c).powi(2)
+    };
+    let (mut lo, mut hi) = (0.5, 5.0);
+    for _ in 0..200 {
+        let m = 0.5 * (lo + hi);
+        if dj(m) > 0.0 { hi = m } else { lo = m }
+    }
+    let tf_star: f64 = lo;
+    let p_star = 1.0 / (tf_star + c);
+    let j_star =
+        tf_star + 6.0 * (1.0 - tf_star / 2.0).powi(2) / tf_star.powi(3) + 0.5 / tf_star - 0.5 / (tf_star + c);
+    for form in [Form::Integral, Form::Differential] {
+        let ocp = Ocp::builder(DriftDi, TimeEnergyDrift(c))
+            .horizon(0.0, 3.0)
+            .free_final_time(0.5, 10.0)
+            .initial_state(Vector2::new(0.0, 0.0))
+            .terminal_state(Vector2::new(1.0, 1.0))
+            .parameters(Vector1::new(-5.0), Vector1::new(5.0), Vector1::new(0.0))
+            .build()
+            .unwrap();
+        let sqp = SqpSettings { bound_screen: None, tol_dual: 1e-10, ..Default::default() };
+        let mut s = LglSolver::new(ocp, lgl(10, form), sqp).unwrap();
+        let sol = s.solve_cold().unwrap();
+        assert_eq!(sol.status, Status::Converged, "{form:?}: {} iterations", sol.iterations);
+        println!(
+            "{form:?}: t_f = {:.12} (exact {tf_star:.12}), p = {:.12} (exact {p_star:.12}), {} it",
+            sol.tf, sol.p[0], sol.iterations
+        );
+        assert!((sol.tf - tf_star).abs() < 1e-8 * tf_star, "{form:?}: t_f = {}", sol.tf);
+        assert!((sol.p[0] - p_star).abs() < 1e-8, "{form:?}: p = {}", sol.p[0]);
+        assert!((sol.cost - j_star).abs() < 1e-10 * j_star, "{form:?}: J = {} vs {j_star}", sol.cost);
+        // Warm start: both carried over, already optimal.
+        let again = s.solve_warm(&sol).unwrap();
+        assert_eq!(again.status, Status::Converged);
+        assert!(again.iterations <= 2, "{form:?}: warm {} iterations", again.iterations);
+        assert!((again.tf - sol.tf).abs() < 1e-10 && (again.p[0] - sol.p[0]).abs() < 1e-10);
+    }
+}
+
 #[test]
 fn parameter_input_errors_name_the_field() {
     let field = |r: Result<_, OcpError>| match r {

@@ -100,13 +100,11 @@ pub fn run(args: &SolveArgs) -> i32 {
             SolveForm::Integral => Form::Integral,
             SolveForm::Differential => Form::Differential,
         },
-        ..Default::default()
     };
     if let Err(e) = lgl.validate() {
         return fail(args.json, &format!("bad argument: {e}"));
     }
-    // The differential form needs the objective-Hessian fallback on indefinite steps.
-    let sqp = SqpSettings { indefinite_fallback: lgl.form == Form::Differential, ..Default::default() };
+    let sqp = SqpSettings::default();
     let sol = match solve(&problem, lgl, sqp) {
         Ok(s) => s,
         Err(e) => return fail(args.json, &e.to_string()),

@@ -126,14 +126,15 @@ fn warm_started_receding_horizon_resolve() {
 #[test]
 fn differential_form_reaches_the_same_optimum() {
     use gnc::ocp::Form;
-    let sqp = SqpSettings { indefinite_fallback: true, ..Default::default() };
-    let d = solve(
-        &TransferProblem::retrieval(),
-        LglSettings { nodes: 40, form: Form::Differential, ..Default::default() },
-        sqp,
-    )
-    .unwrap();
-    assert_eq!(d.status, Status::Converged, "after {} iterations", d.iterations);
+    // With the default settings (the SQP's equality-row augmentation handles the negative
+    // curvature on the differential form's first defect row) and with the objective-Hessian
+    // fallback: the same optimum.
     let i = retrieval(40);
-    assert!((d.cost - i.cost).abs() < 1e-8 * i.cost, "differential {} vs integral {}", d.cost, i.cost);
+    for sqp in [SqpSettings::default(), SqpSettings { indefinite_fallback: true, ..Default::default() }] {
+        let d =
+            solve(&TransferProblem::retrieval(), LglSettings { nodes: 40, form: Form::Differential }, sqp)
+                .unwrap();
+        assert_eq!(d.status, Status::Converged, "after {} iterations", d.iterations);
+        assert!((d.cost - i.cost).abs() < 1e-8 * i.cost, "differential {} vs integral {}", d.cost, i.cost);
+    }
 }

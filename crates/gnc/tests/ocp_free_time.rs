@@ -4,13 +4,9 @@
 use gnc::dynamics::Dynamics;
 use gnc::ocp::{Form, LglSettings, LglSolver, Ocp, OcpCost, OcpError, SqpSettings, Status};
 
-/// The SQP settings of these tests: the defaults without bound screening. At a cold start the
-/// reduced Hessian has (almost) no curvature along t_f (J is linear in t_f and the guess has
-/// f ≈ 0, so ∂x_N/∂t_f ≈ 0): with the t_f bound screened out of the QP (it is farther than the
-/// screening distance from the guess), the QP is unbounded along t_f and the SQP stops with
-/// `NumericalError` in the first iteration (e.g. the differential form at N = 8 below).
+/// The SQP settings of these tests (the defaults; bound screening on).
 fn sqp() -> SqpSettings {
-    SqpSettings { bound_screen: None, ..Default::default() }
+    SqpSettings::default()
 }
 use gnc::scalar::{Scalar, cst};
 use nalgebra::{SVector, Vector1, Vector2};
@@ -38,7 +34,7 @@ impl OcpCost<2, 1> for TimeEnergy {
 }
 
 fn lgl(nodes: usize, form: Form) -> LglSettings {
-    LglSettings { nodes, form, ..Default::default() }
+    LglSettings { nodes, form }
 }
 
 /// Rest-to-rest from (x0, 0) to (0, 0), J = t_f + ½∫u², t_f ∈ [0.5, 10] from the guess 3.
@@ -92,23 +88,26 @@ fn time_plus_energy_matches_the_analytic_optimum() {
 }
 
 #[test]
-fn terminal_augmentation_does_not_move_the_solution() {
-    // ρ only adds curvature off the terminal manifold: the optimum is the same for any ρ
-    // large enough to make the reduced Hessian positive definite (here ρ ≤ 0.5 is not: the
-    // SQP then convexifies and crawls, 100 iterations without converging).
+fn equality_augmentation_keeps_the_newton_rate() {
+    // With a free t_f the reduced Hessian is negative in directions that leave the terminal
+    // manifold. The SQP's equality-row augmentation (constant on the QP's feasible set) makes
+    // it positive definite without moving the step; without it the SQP must add δI and
+    // crawls. Same optimum either way where both converge.
     let tf_star = 18f64.powf(0.25);
-    let mut tfs = Vec::new();
-    for rho in [None, Some(3.0), Some(10.0), Some(30.0)] {
-        let settings = LglSettings { terminal_augmentation: rho, ..lgl(10, Form::Integral) };
-        let mut s =
-            LglSolver::new(time_energy(1.0), settings, SqpSettings { tol_dual: 1e-10, ..sqp() }).unwrap();
-        let sol = s.solve_cold().unwrap();
-        println!("ρ = {rho:?}: t_f = {:.12}, {} iterations", sol.tf, sol.iterations);
-        assert_eq!(sol.status, Status::Converged, "ρ = {rho:?}");
-        assert!(sol.iterations <= 30, "ρ = {rho:?}: {} iterations", sol.iterations);
-        tfs.push(sol.tf);
+    let on = SqpSettings { tol_dual: 1e-10, ..sqp() };
+    let mut s = LglSolver::new(time_energy(1.0), lgl(10, Form::Integral), on.clone()).unwrap();
+    let a = s.solve_cold().unwrap();
+    assert_eq!(a.status, Status::Converged);
+    assert!(a.iterations <= 30, "{} iterations", a.iterations);
+    assert!((a.tf - tf_star).abs() < 1e-8 * tf_star, "t_f = {}", a.tf);
+    let off = SqpSettings { equality_augmentation: false, ..on };
+    let mut s = LglSolver::new(time_energy(1.0), lgl(10, Form::Integral), off).unwrap();
+    let b = s.solve_cold().unwrap();
+    println!("augmentation on: {} iterations, off: {:?} after {}", a.iterations, b.status, b.iterations);
+    assert!(b.status != Status::Converged || b.iterations > 2 * a.iterations, "{} iterations", b.iterations);
+    if b.status == Status::Converged {
+        assert!((b.tf - a.tf).abs() < 1e-8 * tf_star);
     }
-    assert!(tfs.iter().all(|t| (t - tf_star).abs() < 1e-8 * tf_star), "{tfs:?}");
 }
 
 /// Minimum time, |u| ≤ 1, from (x0, 0) to rest at the origin: bang-bang u = −1 then +1,
@@ -242,13 +241,6 @@ fn free_final_time_input_errors_name_the_field() {
     assert!(matches!(s.set_final_time_bounds(3.0, 3.0), Err(OcpError::Dimension { .. })));
     assert_eq!(s.transcription().ocp().tf_bounds, Some((2.0, 5.0)));
     assert_eq!(s.solve_cold().unwrap().status, Status::Converged);
-    // The augmentation weight is checked.
-    let ocp = base().free_final_time(2.0, 5.0).build().unwrap();
-    let bad = LglSettings { terminal_augmentation: Some(-1.0), ..lgl(8, Form::Integral) };
-    assert!(matches!(
-        LglSolver::new(ocp, bad, sqp()),
-        Err(OcpError::InvalidSettings { field: "terminal_augmentation", .. })
-    ));
     // A fixed-time problem has no final-time bounds to move.
     let fixed = base().build().unwrap();
     let mut s = LglSolver::new(fixed, lgl(8, Form::Integral), SqpSettings::default()).unwrap();

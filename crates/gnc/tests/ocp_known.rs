@@ -24,7 +24,7 @@ impl OcpCost<2, 1> for Energy {
 }
 
 fn settings(n: usize, form: Form) -> LglSettings {
-    LglSettings { nodes: n, form, ..Default::default() }
+    LglSettings { nodes: n, form }
 }
 
 #[test]

@@ -11,7 +11,7 @@ use gnc::scalar::{Scalar, cst};
 use nalgebra::{DMatrix, SVector, Vector1, Vector2};
 
 fn lgl(nodes: usize, form: Form) -> LglSettings {
-    LglSettings { nodes, form, ..Default::default() }
+    LglSettings { nodes, form }
 }
 
 /// ẋ = p x, no control.
@@ -212,7 +212,7 @@ fn free_final_time_and_a_parameter_together() {
             .parameters(Vector1::new(-5.0), Vector1::new(5.0), Vector1::new(0.0))
             .build()
             .unwrap();
-        let sqp = SqpSettings { bound_screen: None, tol_dual: 1e-10, ..Default::default() };
+        let sqp = SqpSettings { tol_dual: 1e-10, ..Default::default() };
         let mut s = LglSolver::new(ocp, lgl(10, form), sqp).unwrap();
         let sol = s.solve_cold().unwrap();
         assert_eq!(sol.status, Status::Converged, "{form:?}: {} iterations", sol.iterations);

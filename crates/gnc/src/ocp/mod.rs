@@ -1,5 +1,5 @@
 //! Optimal control: problem definition, Legendre–Gauss–Lobatto pseudospectral transcription,
-//! and the sparse SQP solver.
+//! and the condensed SQP solver.
 //!
 //! # The problem (Bolza form)
 //!
@@ -107,8 +107,7 @@
 //!     .terminal_state(Vector2::new(0.0, 0.0))
 //!     .build()
 //!     .unwrap();
-//! // Bound screening off: the guess carries no curvature along t_f (see `SqpSettings`).
-//! let sqp = SqpSettings { bound_screen: None, ..Default::default() };
+//! let sqp = SqpSettings::default();
 //! let mut solver = LglSolver::new(ocp, LglSettings { nodes: 8, ..Default::default() }, sqp).unwrap();
 //! let sol = solver.solve_cold().unwrap();
 //! assert_eq!(sol.status, Status::Converged);

@@ -298,11 +298,6 @@ impl<M, C, P, const NX: usize, const NU: usize, const NG: usize, const NP: usize
     /// Make the final time a decision variable with `tf_lo ≤ tf ≤ tf_hi` (both finite,
     /// t0 < tf_lo); the horizon's tf (see [`horizon`](Self::horizon)) is the initial guess and
     /// must lie within. Default: fixed final time.
-    ///
-    /// Solver note: at a cold start the reduced Hessian often has almost no curvature along
-    /// tf (J linear in tf, f ≈ 0 on the guess); with the SQP's default bound screening the tf
-    /// bound can be left out of the first QP, which is then unbounded (`NumericalError`).
-    /// Solve such problems with `SqpSettings { bound_screen: None, .. }`.
     pub fn free_final_time(mut self, tf_lo: f64, tf_hi: f64) -> Self {
         self.ocp.tf_bounds = Some((tf_lo, tf_hi));
         self

@@ -169,10 +169,18 @@ pub struct SqpSettings {
     /// In the exact-Hessian phase, when the exact reduced Hessian needs convexifying, take
     /// that step with the objective's Hessian instead (default false). Slower on problems
     /// where the convexified exact step works (the integral-form retrieval: 26 instead of 11
-    /// iterations) but it is what makes the differential-form retrieval converge.
+    /// iterations); before [`equality_augmentation`](Self::equality_augmentation) it was what
+    /// made the differential-form retrieval converge (43 iterations; now 10 without it).
     pub indefinite_fallback: bool,
     /// The QP backend (default [`QpBackend::DenseActiveSet`]).
     pub qp_backend: QpBackend,
+    /// When the reduced Hessian is indefinite or nearly singular, first add the
+    /// augmented-Lagrangian term ½ Σ ρ_r (G_r Q d + e_r)² over the equality rows of g (zero
+    /// with zero gradient on the QP's feasible set, so step and multipliers are the
+    /// exact-Hessian ones) and only then δI (default true). This is what
+    /// makes problems whose equality rows carry negative curvature converge at the Newton rate:
+    /// the differential form's first defect row, terminal conditions with a free final time.
+    pub equality_augmentation: bool,
 }
 
 impl Default for SqpSettings {
@@ -197,6 +205,7 @@ impl Default for SqpSettings {
             bound_screen: Some(0.5),
             indefinite_fallback: false,
             qp_backend: QpBackend::default(),
+            equality_augmentation: true,
         }
     }
 }
@@ -371,6 +380,10 @@ pub struct SqpSolver {
     gram: DMatrix<f64>,
     // H Q (ny + nw) × nf, workspace of `reduce_hessian`.
     hq: DMatrix<f64>,
+    // The augmented reduced Hessian (nf × nf), workspace of `regularize`, and the weights ρ_r
+    // of the equality rows in it (0 when not augmented).
+    haug: DMatrix<f64>,
+    aug_rho: Vec<f64>,
     qbasis: DMatrix<f64>,
     vtmp: DVector<f64>,
     rtmp: DVector<f64>,
@@ -479,6 +492,8 @@ impl SqpSolver {
             qr_diag: vec![0.0; nf],
             gram: DMatrix::zeros(nf, nf),
             hq: DMatrix::zeros(ny + nw, nf),
+            haug: DMatrix::zeros(nf, nf),
+            aug_rho: vec![0.0; ng],
             qbasis: DMatrix::zeros(ny + nw, nf),
             vtmp: DVector::zeros(ny + nw),
             rtmp: DVector::zeros(nf),
@@ -627,7 +642,18 @@ impl SqpSolver {
         let (ny, nw, nf) = (self.ny, self.nw, self.nf);
         let mut total = 0;
         loop {
-            let Some(it) = self.solve_qp(rho)? else { return Ok(None) };
+            let Some(it) = self.solve_qp(rho)? else {
+                // A QP that fails with bounds left out may be unbounded only without them (a
+                // direction of no curvature, e.g. a free final time at a cold start): retry
+                // with every bound row.
+                if self.up_in.iter().chain(&self.lo_in).all(|&b| b) {
+                    return Ok(None);
+                }
+                self.up_in.iter_mut().for_each(|b| *b = true);
+                self.lo_in.iter_mut().for_each(|b| *b = true);
+                self.set_rows();
+                continue;
+            };
             total += it;
             let mut changed = false;
             for i in 0..nw {
@@ -1138,6 +1164,20 @@ impl SqpSolver {
         })
     }
 
+    /// gr += Σ ρ_r (G_r Q)ᵀ e_r, e_r = g0_r − g_L,r: the linear part of the equality-row
+    /// augmentation of [`regularize`](Self::regularize) (none when it is off).
+    fn add_augmented_linear_term(&mut self) {
+        for r in 0..self.ng {
+            let rho = self.aug_rho[r];
+            if rho != 0.0 {
+                let e = self.g0[r] - self.glo[r];
+                for j in 0..self.nf {
+                    self.gr[j] += rho * self.gred[(r, j)] * e;
+                }
+            }
+        }
+    }
+
     /// dz = zp + Q d.
     fn step_from(&mut self, d: &[f64]) {
         self.dz.copy_from_slice(self.zp.as_slice());
@@ -1183,6 +1223,7 @@ impl SqpSolver {
             self.g0[r] = s;
         }
         self.linear_term();
+        self.add_augmented_linear_term();
         let mut out = None;
         if self.solve_qp_screened(rho)?.is_some() {
             let d: Vec<f64> = self.qp_x[..nf].to_vec();
@@ -1331,6 +1372,50 @@ impl SqpSolver {
         let base = prox * scale;
         let mut delta = base;
         let mut convexified = false;
+        // Indefinite on the equality rows' directions only? Add ½ Σ ρ_r (G_r Q d + e_r)² over
+        // the equality rows of g (e_r their linearised residual at d = 0): zero with zero
+        // gradient on the QP's feasible set, so neither the step nor the multipliers change,
+        // and the reduced Hessian becomes positive definite whenever it is on the null space of
+        // those rows (Finsler). ρ_r makes each term's diagonal `scale` times 1, 10, 100, 1000;
+        // only then δI.
+        self.aug_rho.iter_mut().for_each(|v| *v = 0.0);
+        if self.settings.equality_augmentation && self.n_zero > 0 {
+            self.gram.copy_from(&self.hr);
+            for i in 0..nw {
+                self.gram[(i, i)] += base + tiny;
+            }
+            // Also when nearly singular (cond ≳ 1e10): e.g. no curvature along a free final
+            // time that only the terminal rows tie down.
+            if dense_lu::cholesky_lower(&mut self.gram).is_none_or(|ratio| ratio < 1e-5) {
+                self.haug.copy_from(&self.hr);
+                for inc in [1.0, 9.0, 90.0, 900.0] {
+                    for ri in 0..self.n_zero {
+                        let Row::GEq(r) = self.rows[ri] else { continue };
+                        let nrm2 = self.gred.row(r).norm_squared();
+                        if !(nrm2 > 0.0) {
+                            continue;
+                        }
+                        let rho = inc * scale / nrm2;
+                        self.aug_rho[r] += rho;
+                        let g = self.gred.row(r).transpose();
+                        self.haug.ger(rho, &g, &g, 1.0);
+                    }
+                    self.gram.copy_from(&self.haug);
+                    for i in 0..nw {
+                        self.gram[(i, i)] += base + tiny;
+                    }
+                    if dense_lu::cholesky_lower(&mut self.gram).is_some() {
+                        self.hr.copy_from(&self.haug);
+                        for i in 0..nw {
+                            self.hr[(i, i)] += base;
+                        }
+                        self.add_augmented_linear_term();
+                        return Some((base, false));
+                    }
+                }
+                self.aug_rho.iter_mut().for_each(|v| *v = 0.0);
+            }
+        }
         loop {
             self.gram.copy_from(&self.hr);
             for i in 0..nw {

@@ -52,27 +52,11 @@ pub struct LglSettings {
     pub nodes: usize,
     /// Dynamics form (default [`Form::Integral`]).
     pub form: Form,
-    /// Weight ρ ≥ 0 of an augmented-Lagrangian term ρ/2·‖x_N − x_f‖² over the terminal
-    /// *equality* components, added to the Lagrangian Hessian the SQP sees (node N's element
-    /// block; units: cost per squared state unit). It does not move the solution: on the
-    /// QP's feasible set (where those linear rows hold) it changes the QP objective by a
-    /// constant, and its gradient vanishes on the terminal constraints; it only makes the
-    /// reduced Hessian positive definite in the directions that leave the terminal manifold,
-    /// which the SQP would otherwise convexify by a multiple of the identity at the cost of
-    /// its superlinear convergence. That happens with a free final time or parameters, which
-    /// couple every node to the dynamics bilinearly (h(t_f)·f, p·x): J = t_f + ½∫u² on the
-    /// double integrator (N = 8) does not converge in 100 SQP iterations without it (94 with
-    /// the exact Hessian from the start) and takes 17 with ρ = 1. ρ must exceed that negative
-    /// curvature (there ρ ≤ 0.5 does not; 1 to 30 all work), and it is not scale-invariant:
-    /// for a problem whose cost and states are far from unit scale, set it explicitly.
-    /// `None` (the default): ρ = 1 when the final time is free or `NP > 0`, else 0 (so
-    /// fixed-time problems without parameters are solved exactly as before).
-    pub terminal_augmentation: Option<f64>,
 }
 
 impl Default for LglSettings {
     fn default() -> Self {
-        Self { nodes: 32, form: Form::Integral, terminal_augmentation: None }
+        Self { nodes: 32, form: Form::Integral }
     }
 }
 
@@ -80,17 +64,8 @@ impl LglSettings {
     /// Check the fields.
     ///
     /// # Errors
-    /// [`OcpError::InvalidSettings`] for a degree outside 2..=512 (`nodes`) or a negative or
-    /// non-finite ρ (`terminal_augmentation`).
+    /// [`OcpError::InvalidSettings`] for a degree outside 2..=512 (`nodes`).
     pub fn validate(&self) -> Result<(), OcpError> {
-        if let Some(r) = self.terminal_augmentation
-            && !(r.is_finite() && r >= 0.0)
-        {
-            return Err(OcpError::InvalidSettings {
-                field: "terminal_augmentation",
-                reason: format!("must be finite and ≥ 0, got {r}"),
-            });
-        }
         if !(2..=super::lgl::MAX_DEGREE).contains(&self.nodes) {
             return Err(OcpError::InvalidSettings {
                 field: "nodes",
@@ -127,7 +102,6 @@ pub struct LglTranscription<M, C, P, const NX: usize, const NU: usize, const NG:
     // Number of final-time variables (1 when free, else 0).
     nt: usize,
     // Augmented-Lagrangian curvature on the terminal equalities (`LglSettings`).
-    rho_terminal: f64,
     // h = (tf − t0)/2 and the node times, at the current value of tf.
     h: f64,
     t: Vec<f64>,
@@ -235,7 +209,6 @@ where
             form: settings.form,
             n,
             nt,
-            rho_terminal: settings.terminal_augmentation.unwrap_or(if nt > 0 || NP > 0 { 1.0 } else { 0.0 }),
             h: 0.0,
             t: vec![0.0; n + 1],
             tf_now,
@@ -1002,16 +975,6 @@ where
                     }
                     blk[(a, b)] = s.eps1eps2;
                     blk[(b, a)] = s.eps1eps2;
-                }
-            }
-            // Augmented-Lagrangian curvature on the terminal equalities (see `LglSettings`).
-            if k == n && self.rho_terminal > 0.0 {
-                for row in &self.rows {
-                    if let GRow::Terminal(i) = *row
-                        && self.ocp.xf_lo[i] == self.ocp.xf_hi[i]
-                    {
-                        blk[(i, i)] += self.rho_terminal;
-                    }
                 }
             }
             finite(blk.as_slice(), "Lagrangian Hessian")?;

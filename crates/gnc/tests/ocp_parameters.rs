@@ -46,11 +46,10 @@ fn growth_rate_fit_recovers_the_rate() {
     // gradient ∝ p − p* below tol_dual, after a superlinear last step): measured |p + 2| of
     // 1e-11 to 3e-11, asserted below 1e-9.
     //
-    // From the guess p = 0 (x ≡ 1, feasible) the default SQP needs 52 (N = 8) and 87
-    // (N = 16) iterations: the full steps are rejected by the ℓ1 merit function, whose
-    // initial penalty 10 is large against the cost (0.38), and the growing proximal term then
-    // dominates the small reduced curvature (≈ 0.06). With `merit_penalty: 0.1` it takes 6.
-    // The guesses below are the SQP defaults' ordinary regime.
+    // From the guess p = 0 (x ≡ 1, feasible) an ℓ1 merit penalty floor of 10 (the SQP's
+    // default before) made it 52 (N = 8) and 87 (N = 16) iterations: full steps were rejected,
+    // the penalty being large against the cost (0.38), and the growing proximal term then
+    // dominated the small reduced curvature (≈ 0.06). With the default floor 0.1: ≤ 10.
     //
     // Integral form only: without a control, the differential form imposes N + 1 collocation
     // conditions D X = h F (rows 0..N) on the N free node values x_1..x_N of a degree-N
@@ -66,12 +65,7 @@ fn growth_rate_fit_recovers_the_rate() {
                 .parameters(Vector1::new(-10.0), Vector1::new(10.0), Vector1::new(guess))
                 .build()
                 .unwrap();
-            let settings = if guess == 0.0 {
-                SqpSettings { merit_penalty: 0.1, ..Default::default() }
-            } else {
-                SqpSettings::default()
-            };
-            let mut s = LglSolver::new(ocp, lgl(n, form), settings).unwrap();
+            let mut s = LglSolver::new(ocp, lgl(n, form), SqpSettings::default()).unwrap();
             let sol = s.solve_cold().unwrap();
             let tag = format!("{form:?} N = {n}, guess {guess}");
             assert_eq!(sol.status, Status::Converged, "{tag}");

@@ -136,7 +136,10 @@ pub struct SqpSettings {
     /// Penalty on the elastic slacks in the QP (default 1e6); must exceed the optimal
     /// multipliers' magnitude for the elastic QP to be exact.
     pub elastic_penalty: f64,
-    /// Initial ℓ1 merit penalty (default 10); raised to 1.5·‖multipliers‖∞ as needed.
+    /// Initial ℓ1 merit penalty and the floor it may come back down to (default 0.1); raised to
+    /// 1.5·‖multipliers‖∞ as needed. A floor large against the cost makes the merit function
+    /// reject good steps from feasible points (a parameter fit from p = 0: 87 iterations at 10,
+    /// 6 at 0.1).
     pub merit_penalty: f64,
     /// Armijo sufficient-decrease constant (default 1e-4).
     pub armijo: f64,
@@ -191,7 +194,7 @@ impl Default for SqpSettings {
             tol_dual: 1e-8,
             tol_compl: 1e-8,
             elastic_penalty: 1e6,
-            merit_penalty: 10.0,
+            merit_penalty: 0.1,
             armijo: 1e-4,
             min_step: 1e-10,
             second_order_correction: true,

@@ -1394,8 +1394,10 @@ impl SqpSolver {
                 for inc in [1.0, 9.0, 90.0, 900.0] {
                     for ri in 0..self.n_zero {
                         let Row::GEq(r) = self.rows[ri] else { continue };
+                        // Rows (numerically) without a component in the null space carry no
+                        // curvature to fix (and a huge ρ_r would wreck the QP's scaling).
                         let nrm2 = self.gred.row(r).norm_squared();
-                        if !(nrm2 > 0.0) {
+                        if !(nrm2 > 1e-16 * scale) {
                             continue;
                         }
                         let rho = inc * scale / nrm2;

@@ -74,8 +74,9 @@ pub trait CondensedNlp {
     /// A non-finite value.
     fn eval(&mut self, y: &[f64], w: &[f64], c: &mut [f64], g: &mut [f64]) -> Result<f64, OcpError>;
     /// First derivatives at (y, w): the objective gradient (length ny + nw, y first), J_w = ∂c/∂w
-    /// (ny × nw) and ∂g/∂(y, w) (ng × (ny + nw)); factorises J_y = ∂c/∂y for
-    /// [`solve_jy`](Self::solve_jy). Returns `false` when J_y is singular.
+    /// (ny × nw) and ∂g/∂(y, w) (ng × (ny + nw)); J_y = ∂c/∂y is kept for
+    /// [`solve_jy`](Self::solve_jy) (which may factorise it then, lazily). Returns `false` when
+    /// J_y is known to be singular; a singular J_y found later makes the solves non-finite.
     ///
     /// # Errors
     /// A non-finite value.
@@ -91,6 +92,13 @@ pub trait CondensedNlp {
     fn solve_jy(&mut self, b: &mut DMatrix<f64>);
     /// Overwrite `b` (length ny) with J_y⁻ᵀ b.
     fn solve_jy_t(&mut self, b: &mut DVector<f64>);
+    /// out = J_yᵀ v at the last linearisation, if the implementation keeps J_y (returns
+    /// `false`, the default, when it does not). Lets the solver certify a KKT point without
+    /// factorising J_y.
+    fn jy_transpose_mul(&self, v: &[f64], out: &mut [f64]) -> bool {
+        let _ = (v, out);
+        false
+    }
     /// The Lagrangian Hessian's element structure: each block is a list of indices into
     /// z = (y, w) (y first); the Hessian is the sum of the dense blocks on these indices.
     fn hess_blocks(&self) -> Vec<Vec<usize>>;
@@ -1112,10 +1120,11 @@ impl SqpSolver {
     /// The termination test at a freshly linearised iterate with the μ, ν in hand (those of
     /// the QP whose step led here), before any condensing: primal residual, complementarity,
     /// and the dual residual as the main test's reduced gradient, Qᵀr with
-    /// r = ∇f + Jᵀλ̂ + Gᵀμ + Eᵀν and λ̂ = −J_y⁻ᵀ(∇_y f + G_yᵀμ) (so r_y = 0 and only Q's w-rows,
-    /// Q_w = E R⁻¹, enter). Q is the previous iterate's basis — its R differs from the current
-    /// one's by the size of the step, which is tiny when this test can pass. On success λ = λ̂
-    /// and the iterate's statistics are returned.
+    /// r = ∇f + Jᵀλ + Gᵀμ + Eᵀν. λ is the step's own multiplier when the NLP offers J_yᵀ
+    /// products ([`CondensedNlp::jy_transpose_mul`]: no factorisation needed), else
+    /// λ̂ = −J_y⁻ᵀ(∇_y f + G_yᵀμ) (then r_y = 0). Q is the previous iterate's basis, which differs
+    /// from the current one by the size of the step — tiny when this test can pass. On success
+    /// λ is kept and the iterate's statistics are returned.
     fn kkt_at_iterate<N: CondensedNlp + ?Sized>(&mut self, nlp: &mut N, f: f64) -> Option<IterationStats> {
         let (ny, ng) = (self.ny, self.ng);
         let mc = self.c.iter().fold(0.0f64, |m, v| m.max(v.abs()));
@@ -1136,10 +1145,19 @@ impl SqpSolver {
             }
             self.lam_rhs[k] = -s;
         }
-        nlp.solve_jy_t(&mut self.lam_rhs);
         let gscale = self.grad.iter().fold(1.0f64, |m, v| m.max(v.abs()));
-        // r_w = ∇_w f + J_wᵀλ̂ + G_wᵀμ + ν (r_y = 0 by the choice of λ̂), then Q_prevᵀ r.
+        // With J_yᵀ products: r_y = ∇_y f + G_yᵀμ + J_yᵀλ for the λ of the step that led here
+        // (no factorisation); the test passes only if that λ is already good enough.
         self.vtmp.fill(0.0);
+        if nlp.jy_transpose_mul(&self.lambda, self.hz.as_mut_slice()) {
+            for k in 0..ny {
+                self.vtmp[k] = self.hz[k] - self.lam_rhs[k];
+            }
+            self.lam_rhs.copy_from_slice(&self.lambda);
+        } else {
+            nlp.solve_jy_t(&mut self.lam_rhs);
+        }
+        // r_w = ∇_w f + J_wᵀλ + G_wᵀμ + ν, then Q_prevᵀ r.
         for &j in &self.free {
             let mut r = self.grad[ny + j] + self.nu[j] + self.jw.column(j).dot(&self.lam_rhs);
             for q in 0..ng {

@@ -76,6 +76,14 @@ impl LglSettings {
     }
 }
 
+/// Whether the LU factors of J_y match the last linearisation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum LuState {
+    Stale,
+    Factored,
+    Singular,
+}
+
 #[derive(Clone, Copy, Debug)]
 enum GRow {
     Row0(usize),
@@ -122,6 +130,7 @@ pub struct LglTranscription<M, C, P, const NX: usize, const NU: usize, const NG:
     mu_path: Vec<SVector<f64, NG>>,
     // LU factors of J_y, reused across iterations.
     lu: DenseLu,
+    lu_state: LuState,
     jy: DMatrix<f64>,
 }
 
@@ -231,6 +240,7 @@ where
             omega: vec![SVector::zeros(); n + 1],
             mu_path: vec![SVector::zeros(); np_nodes],
             lu: DenseLu::new(n * NX),
+            lu_state: LuState::Stale,
             jy: DMatrix::zeros(n * NX, n * NX),
         };
         tr.set_horizon(tr.ocp.t0, tr.ocp.tf)?;
@@ -413,6 +423,14 @@ where
     /// The dynamics form.
     pub fn form(&self) -> Form {
         self.form
+    }
+
+    /// Factorise J_y if the last linearisation has not been; `false` when it is singular.
+    fn factor_jy(&mut self) -> bool {
+        if self.lu_state == LuState::Stale {
+            self.lu_state = if self.lu.factor(&self.jy) { LuState::Factored } else { LuState::Singular };
+        }
+        self.lu_state == LuState::Factored
     }
 
     fn ny_(&self) -> usize {
@@ -864,15 +882,31 @@ where
         finite(jw.as_slice(), "dynamics Jacobian")?;
         finite(self.jy.as_slice(), "dynamics Jacobian")?;
         finite(gjac.as_slice(), "constraint Jacobian")?;
-        Ok(self.lu.factor(&self.jy))
+        // Factorised on the first solve: a last, certifying linearisation needs none.
+        self.lu_state = LuState::Stale;
+        Ok(true)
     }
 
     fn solve_jy(&mut self, b: &mut DMatrix<f64>) {
-        self.lu.solve_mut(b);
+        if self.factor_jy() {
+            self.lu.solve_mut(b);
+        } else {
+            b.fill(f64::NAN);
+        }
     }
 
     fn solve_jy_t(&mut self, b: &mut DVector<f64>) {
-        self.lu.solve_transpose_mut(b);
+        if self.factor_jy() {
+            self.lu.solve_transpose_mut(b);
+        } else {
+            b.fill(f64::NAN);
+        }
+    }
+
+    fn jy_transpose_mul(&self, v: &[f64], out: &mut [f64]) -> bool {
+        let mut o = nalgebra::DVectorViewMut::from_slice(out, v.len());
+        o.gemv_tr(1.0, &self.jy, &nalgebra::DVectorView::from_slice(v, v.len()), 0.0);
+        true
     }
 
     fn hess_blocks(&self) -> Vec<Vec<usize>> {

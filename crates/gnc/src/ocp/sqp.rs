@@ -1391,74 +1391,77 @@ impl SqpSolver {
         let scale = (0..nw).fold(1.0f64, |m, i| m.max(self.hr[(i, i)].abs()));
         let tiny = 1e-12 * scale;
         let base = prox * scale;
-        let mut delta = base;
-        let mut convexified = false;
+        // The unmodified Hessian (plus the proximal term) first: the usual case.
+        let plain = self.shifted_cholesky(false, base + tiny);
         // Indefinite on the equality rows' directions only? Add ½ Σ ρ_r (G_r Q d + e_r)² over
         // the equality rows of g (e_r their linearised residual at d = 0): zero with zero
         // gradient on the QP's feasible set, so neither the step nor the multipliers change,
         // and the reduced Hessian becomes positive definite whenever it is on the null space of
         // those rows (Finsler). ρ_r makes each term's diagonal `scale` times 1, 10, 100, 1000;
-        // only then δI.
+        // only then δI. Also when nearly singular (cond ≳ 1e10): e.g. no curvature along a
+        // free final time that only the terminal rows tie down.
         self.aug_rho.iter_mut().for_each(|v| *v = 0.0);
-        if self.settings.equality_augmentation && self.n_zero > 0 {
-            self.gram.copy_from(&self.hr);
-            for i in 0..nw {
-                self.gram[(i, i)] += base + tiny;
-            }
-            // Also when nearly singular (cond ≳ 1e10): e.g. no curvature along a free final
-            // time that only the terminal rows tie down.
-            if dense_lu::cholesky_lower(&mut self.gram).is_none_or(|ratio| ratio < 1e-5) {
-                self.haug.copy_from(&self.hr);
-                for inc in [1.0, 9.0, 90.0, 900.0] {
-                    for ri in 0..self.n_zero {
-                        let Row::GEq(r) = self.rows[ri] else { continue };
-                        // Rows (numerically) without a component in the null space carry no
-                        // curvature to fix (and a huge ρ_r would wreck the QP's scaling).
-                        let nrm2 = self.gred.row(r).norm_squared();
-                        if !(nrm2 > 1e-16 * scale) {
-                            continue;
-                        }
-                        let rho = inc * scale / nrm2;
-                        self.aug_rho[r] += rho;
-                        let g = self.gred.row(r).transpose();
-                        self.haug.ger(rho, &g, &g, 1.0);
+        if self.settings.equality_augmentation && self.n_zero > 0 && plain.is_none_or(|ratio| ratio < 1e-5) {
+            self.haug.copy_from(&self.hr);
+            for inc in [1.0, 9.0, 90.0, 900.0] {
+                for ri in 0..self.n_zero {
+                    let Row::GEq(r) = self.rows[ri] else { continue };
+                    // Rows (numerically) without a component in the null space carry no
+                    // curvature to fix (and a huge ρ_r would wreck the QP's scaling).
+                    let nrm2 = self.gred.row(r).norm_squared();
+                    if !(nrm2 > 1e-16 * scale) {
+                        continue;
                     }
-                    self.gram.copy_from(&self.haug);
-                    for i in 0..nw {
-                        self.gram[(i, i)] += base + tiny;
-                    }
-                    if dense_lu::cholesky_lower(&mut self.gram).is_some() {
-                        self.hr.copy_from(&self.haug);
-                        for i in 0..nw {
-                            self.hr[(i, i)] += base;
-                        }
-                        self.add_augmented_linear_term();
-                        return Some((base, false));
-                    }
+                    let rho = inc * scale / nrm2;
+                    self.aug_rho[r] += rho;
+                    let g = self.gred.row(r).transpose();
+                    self.haug.ger(rho, &g, &g, 1.0);
                 }
-                self.aug_rho.iter_mut().for_each(|v| *v = 0.0);
+                if self.shifted_cholesky(true, base + tiny).is_some() {
+                    self.hr.copy_from(&self.haug);
+                    self.add_to_diagonal(base);
+                    self.add_augmented_linear_term();
+                    return Some((base, false));
+                }
+            }
+            self.aug_rho.iter_mut().for_each(|v| *v = 0.0);
+        }
+        let mut delta = base;
+        let mut convexified = false;
+        if plain.is_none() {
+            loop {
+                convexified = true;
+                delta = if delta <= base { base + 1e-8 * scale } else { base + (delta - base) * 4.0 };
+                if delta > self.settings.max_regularization {
+                    return None;
+                }
+                if self.shifted_cholesky(false, delta + tiny).is_some() {
+                    break;
+                }
             }
         }
-        loop {
-            self.gram.copy_from(&self.hr);
-            for i in 0..nw {
-                self.gram[(i, i)] += delta + tiny;
-            }
-            if dense_lu::cholesky_lower(&mut self.gram).is_some() {
-                break;
-            }
-            convexified = true;
-            delta = if delta <= base { base + 1e-8 * scale } else { base + (delta - base) * 4.0 };
-            if delta > self.settings.max_regularization {
-                return None;
-            }
-        }
-        if delta > 0.0 {
-            for i in 0..nw {
-                self.hr[(i, i)] += delta;
-            }
-        }
+        self.add_to_diagonal(delta);
         Some((delta, convexified))
+    }
+
+    /// Cholesky factorisation (into `gram`) of the reduced Hessian — the augmented one in
+    /// `haug` if `augmented` — plus `shift`·I; the ratio of its extreme pivots, `None` when not
+    /// positive definite.
+    fn shifted_cholesky(&mut self, augmented: bool, shift: f64) -> Option<f64> {
+        self.gram.copy_from(if augmented { &self.haug } else { &self.hr });
+        for i in 0..self.nf {
+            self.gram[(i, i)] += shift;
+        }
+        dense_lu::cholesky_lower(&mut self.gram)
+    }
+
+    /// H_r += v·I.
+    fn add_to_diagonal(&mut self, v: f64) {
+        if v != 0.0 {
+            for i in 0..self.nf {
+                self.hr[(i, i)] += v;
+            }
+        }
     }
 
     /// Fill and solve the elastic QP with the dense active-set solver; `None` when it did not

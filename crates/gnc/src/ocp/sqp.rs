@@ -836,21 +836,21 @@ impl SqpSolver {
             }
             nlp.solve_jy(&mut self.rhs);
             // rhs column 0 = −a, columns 1.. = −S.
-            self.rhs.neg_mut();
-            if !self.rhs.iter().all(|v| v.is_finite()) {
+            self.rhs.as_mut_slice().iter_mut().for_each(|v| *v = -*v);
+            if !self.rhs.as_slice().iter().all(|v| v.is_finite()) {
                 report.status = Status::NumericalError;
                 break;
             }
             // Orthonormal basis Q of the null space of J = [J_y J_w]: thin QR of Z = [S; I].
             // (Z itself is badly conditioned for unstable dynamics: S grows like the state
             // transition matrix; Q keeps the reduced QP well scaled.)
-            self.zfull.fill(0.0);
+            self.zfull.as_mut_slice().fill(0.0);
             self.zfull.view_mut((0, 0), (ny, nf)).copy_from(&self.rhs.columns(1, nf));
             for (jf, &j) in self.free.iter().enumerate() {
                 self.zfull[(ny + j, jf)] = 1.0;
             }
             self.null_space_basis();
-            if !self.qbasis.iter().all(|v| v.is_finite()) {
+            if !self.qbasis.as_slice().iter().all(|v| v.is_finite()) {
                 report.status = Status::NumericalError;
                 break;
             }
@@ -1351,7 +1351,7 @@ impl SqpSolver {
     fn reduce_hessian(&mut self) {
         let nf = self.nf;
         let ld = self.qbasis.nrows();
-        self.hq.fill(0.0);
+        self.hq.as_mut_slice().fill(0.0);
         let qs = self.qbasis.as_slice();
         let hqs = self.hq.as_mut_slice();
         let mut qv = Vec::new();
@@ -1582,7 +1582,7 @@ impl SqpSolver {
         for j in nw..nq {
             self.q_vals[j] = rho_e;
         }
-        self.aq.fill(0.0);
+        self.aq.as_mut_slice().fill(0.0);
         for (ri, row) in self.rows.iter().enumerate() {
             let (sign, b) = match *row {
                 Row::WUp(i) => {

@@ -647,8 +647,8 @@ where
         self.sync(w);
         let n = self.n;
         let p = self.node_p(w);
-        grad.iter_mut().for_each(|v| *v = 0.0);
-        gjac.fill(0.0);
+        grad.fill(0.0);
+        gjac.as_mut_slice().fill(0.0);
         for k in 0..=n {
             let x = self.node_x(y, w, k);
             let u = self.node_u(w, k);
@@ -768,48 +768,61 @@ where
             }
         }
         finite(grad, "cost gradient")?;
-        // Dynamics Jacobians.
-        jw.fill(0.0);
-        self.jy.fill(0.0);
+        // Dynamics Jacobians (column-major slices: these loops run every iteration).
+        jw.as_mut_slice().fill(0.0);
+        self.jy.as_mut_slice().fill(0.0);
         let h = self.h;
         match self.form {
             Form::Integral => {
-                let im = self.lgl.int_matrix();
-                for k in 1..=n {
-                    let r0 = (k - 1) * NX;
-                    for i in 0..NX {
-                        self.jy[(r0 + i, r0 + i)] += 1.0;
-                        jw[(r0 + i, i)] -= 1.0;
-                    }
-                    for j in 0..=n {
-                        let c = -h * im[(k - 1, j)];
+                // Row block k − 1 of c is X_k − X_0 − h Σ_j I[k−1, j] f_j, so column (j, l) of
+                // ∂c/∂X_j holds −h I[k−1, j] A_j[:, l] in rows (k−1)·NX.. (plus I on J_y's
+                // diagonal and −I in the X_0 columns of J_w).
+                let ny = n * NX;
+                let ims = self.lgl.int_matrix().as_slice();
+                let icol = |j: usize| &ims[j * n..(j + 1) * n];
+                let fill = |col: &mut [f64], ic: &[f64], v: [f64; NX]| {
+                    for (blk, &ikj) in col.chunks_exact_mut(NX).zip(ic) {
                         for i in 0..NX {
-                            for l in 0..NX {
-                                let v = c * self.ak[j][(i, l)];
-                                if j == 0 {
-                                    jw[(r0 + i, l)] += v;
-                                } else {
-                                    self.jy[(r0 + i, (j - 1) * NX + l)] += v;
-                                }
-                            }
-                            for m in 0..NU {
-                                jw[(r0 + i, NX + j * NU + m)] += c * self.bk[j][(i, m)];
-                            }
+                            blk[i] += ikj * v[i];
                         }
-                        if NP > 0 {
-                            let ip = self.iw_tf() + self.nt;
-                            for i in 0..NX {
-                                for m in 0..NP {
-                                    jw[(r0 + i, ip + m)] += c * self.pk[j][(i, m)];
-                                }
-                            }
-                        }
-                        if self.nt > 0 {
-                            let it = self.iw_tf();
-                            for i in 0..NX {
-                                jw[(r0 + i, it)] -= im[(k - 1, j)] * self.ftk[j][i];
-                            }
-                        }
+                    }
+                };
+                let jys = self.jy.as_mut_slice();
+                for j in 1..=n {
+                    for l in 0..NX {
+                        let v = std::array::from_fn(|i| -h * self.ak[j][(i, l)]);
+                        fill(&mut jys[((j - 1) * NX + l) * ny..][..ny], icol(j), v);
+                    }
+                }
+                for r in 0..ny {
+                    jys[r * ny + r] += 1.0;
+                }
+                let jws = jw.as_mut_slice();
+                for l in 0..NX {
+                    let col = &mut jws[l * ny..][..ny];
+                    fill(col, icol(0), std::array::from_fn(|i| -h * self.ak[0][(i, l)]));
+                    for blk in col.chunks_exact_mut(NX) {
+                        blk[l] -= 1.0;
+                    }
+                }
+                for j in 0..=n {
+                    for m in 0..NU {
+                        let v = std::array::from_fn(|i| -h * self.bk[j][(i, m)]);
+                        fill(&mut jws[(NX + j * NU + m) * ny..][..ny], icol(j), v);
+                    }
+                }
+                let ip = self.iw_tf() + self.nt;
+                for m in 0..NP {
+                    for j in 0..=n {
+                        let v = std::array::from_fn(|i| -h * self.pk[j][(i, m)]);
+                        fill(&mut jws[(ip + m) * ny..][..ny], icol(j), v);
+                    }
+                }
+                if self.nt > 0 {
+                    let it = self.iw_tf();
+                    for j in 0..=n {
+                        let v = std::array::from_fn(|i| -self.ftk[j][i]);
+                        fill(&mut jws[it * ny..][..ny], icol(j), v);
                     }
                 }
             }

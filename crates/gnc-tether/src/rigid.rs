@@ -32,7 +32,7 @@ pub struct ClassicTether;
 impl Dynamics<4, 1> for ClassicTether {
     fn f<S: Scalar>(&self, _tau: S, x: &SVector<S, 4>, u: &SVector<S, 1>) -> SVector<S, 4> {
         let (th, dth, l, dl) = (x[0], x[1], x[2], x[3]);
-        let (s, c) = (th.sin(), th.cos());
+        let (s, c) = th.sin_cos();
         let w = dth + cst::<S>(1.0);
         let ddth = -cst::<S>(2.0) * w * dl / l - cst::<S>(3.0) * s * c;
         let ddl = l * (w * w - cst::<S>(1.0) + cst::<S>(3.0) * c * c) - u[0];

@@ -390,7 +390,9 @@ pub struct SqpSolver {
     // Gram matrix / Cholesky factor of CholeskyQR2 (nf × nf).
     gram: DMatrix<f64>,
     // H Q (ny + nw) × nf, workspace of `reduce_hessian`.
-    hq: DMatrix<f64>,
+    // Qᵀ and (HQ)ᵀ (nf × (ny + nw)): rows of Q contiguous for the element-block products.
+    qt: DMatrix<f64>,
+    hqt: DMatrix<f64>,
     // The augmented reduced Hessian (nf × nf), workspace of `regularize`, and the weights ρ_r
     // of the equality rows in it (0 when not augmented).
     haug: DMatrix<f64>,
@@ -502,7 +504,8 @@ impl SqpSolver {
             zfull: DMatrix::zeros(ny + nw, nf),
             qr_diag: vec![0.0; nf],
             gram: DMatrix::zeros(nf, nf),
-            hq: DMatrix::zeros(ny + nw, nf),
+            qt: DMatrix::zeros(nf, ny + nw),
+            hqt: DMatrix::zeros(nf, ny + nw),
             haug: DMatrix::zeros(nf, nf),
             aug_rho: vec![0.0; ng],
             qbasis: DMatrix::zeros(ny + nw, nf),
@@ -861,7 +864,7 @@ impl SqpSolver {
             self.offsets_from_corr();
             self.g0.copy_from_slice(&self.g);
             self.g0.gemv(1.0, &self.gjac, &self.zp, 1.0);
-            self.gred.gemm(1.0, &self.gjac, &self.qbasis, 0.0);
+            self.reduce_constraint_jacobian();
             // First-iteration multiplier estimate from y-stationarity.
             if !self.have_duals || self.settings.least_squares_multipliers {
                 self.estimate_lambda(nlp, false);
@@ -1346,35 +1349,57 @@ impl SqpSolver {
         }
     }
 
-    /// H_r = Qᵀ H Q: H Q by the element blocks (each block applied to its rows of every
-    /// column of Q while it sits in cache), then one matrix product.
-    fn reduce_hessian(&mut self) {
-        let nf = self.nf;
+    /// `gred` = G Q over the nonzeros of G only (its rows are mostly bounds and terminal
+    /// conditions: a few entries each).
+    fn reduce_constraint_jacobian(&mut self) {
+        let (ng, nf) = (self.ng, self.nf);
         let ld = self.qbasis.nrows();
-        self.hq.as_mut_slice().fill(0.0);
+        let gs = self.gjac.as_slice();
         let qs = self.qbasis.as_slice();
-        let hqs = self.hq.as_mut_slice();
-        let mut qv = Vec::new();
-        for (idx, h) in self.blocks_idx.iter().zip(&self.blocks) {
-            let m = idx.len();
-            let hs = h.as_slice();
-            qv.resize(m, 0.0);
-            for j in 0..nf {
-                let qc = &qs[j * ld..(j + 1) * ld];
-                for (b, &ib) in idx.iter().enumerate() {
-                    qv[b] = qc[ib];
-                }
-                let hc = &mut hqs[j * ld..(j + 1) * ld];
-                for (a, &ia) in idx.iter().enumerate() {
-                    let mut s = 0.0;
-                    for b in 0..m {
-                        s += hs[a + b * m] * qv[b];
+        let out = self.gred.as_mut_slice();
+        out.fill(0.0);
+        for v in 0..ld {
+            for (r, &a) in gs[v * ng..(v + 1) * ng].iter().enumerate() {
+                if a != 0.0 {
+                    for j in 0..nf {
+                        out[r + j * ng] += a * qs[v + j * ld];
                     }
-                    hc[ia] += s;
                 }
             }
         }
-        dense_lu::gemm_tn(&mut self.hr, &self.qbasis, &self.hq);
+    }
+
+    /// H_r = Qᵀ H Q: (HQ)ᵀ by the element blocks, as axpys of contiguous rows of Q (from Qᵀ),
+    /// skipping the blocks' structural zeros; then one matrix product Qᵀ (HQ).
+    fn reduce_hessian(&mut self) {
+        let nf = self.nf;
+        let ld = self.qbasis.nrows();
+        {
+            let qs = self.qbasis.as_slice();
+            let qts = self.qt.as_mut_slice();
+            for j in 0..nf {
+                for (v, &q) in qs[j * ld..(j + 1) * ld].iter().enumerate() {
+                    qts[j + v * nf] = q;
+                }
+            }
+        }
+        let qts = self.qt.as_slice();
+        let hqs = self.hqt.as_mut_slice();
+        hqs.fill(0.0);
+        for (idx, h) in self.blocks_idx.iter().zip(&self.blocks) {
+            for (a, &ia) in idx.iter().enumerate() {
+                let dst = &mut hqs[ia * nf..(ia + 1) * nf];
+                for (b, &ib) in idx.iter().enumerate() {
+                    let c = h[(a, b)];
+                    if c != 0.0 {
+                        for (d, &q) in dst.iter_mut().zip(&qts[ib * nf..(ib + 1) * nf]) {
+                            *d += c * q;
+                        }
+                    }
+                }
+            }
+        }
+        dense_lu::gemm_nt(&mut self.hr, &self.qt, &self.hqt);
         // Symmetrise against rounding.
         for i in 0..nf {
             for j in 0..i {

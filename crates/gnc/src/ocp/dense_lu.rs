@@ -154,7 +154,14 @@ pub(crate) fn gemm_tn_top(dst: &mut DMatrix<f64>, a: &DMatrix<f64>, rows: usize)
 
 /// dst = a bᵀ.
 pub(crate) fn gemm_nt(dst: &mut DMatrix<f64>, a: &DMatrix<f64>, b: &DMatrix<f64>) {
-    faer::linalg::matmul::matmul(fmut(dst), faer::Accum::Replace, fref(a), fref(b).transpose(), 1.0, Par::Seq);
+    faer::linalg::matmul::matmul(
+        fmut(dst),
+        faer::Accum::Replace,
+        fref(a),
+        fref(b).transpose(),
+        1.0,
+        Par::Seq,
+    );
 }
 
 /// In-place Cholesky A = L Lᵀ of a symmetric matrix (lower triangle read, L written there, the

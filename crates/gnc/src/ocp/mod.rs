@@ -121,10 +121,18 @@ pub mod dense_lu;
 pub mod lgl;
 pub mod problem;
 pub mod qp_dense;
+mod schur_lu;
 pub mod sqp;
 pub mod transcription_lgl;
 
 pub use dense_lu::DenseLu;
+
+/// Every value finite. No early exit, so the loop vectorises: the solver checks whole
+/// matrices every iteration.
+pub(crate) fn all_finite(v: &[f64]) -> bool {
+    v.iter().fold(true, |ok, x| ok & x.is_finite())
+}
+
 pub use problem::{NoPath, Ocp, OcpBuilder, OcpCost, ParametricDynamics, PathConstraints};
 pub use qp_dense::{DenseQp, DenseQpSettings, QpStatus, RowKind};
 pub use sqp::{CondensedNlp, IterationStats, QpBackend, SqpSettings, SqpSolver, Status};

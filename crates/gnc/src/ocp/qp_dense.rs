@@ -238,7 +238,7 @@ impl DenseQp {
         for i in 0..m {
             self.anorm.push((0..n).fold(0.0f64, |s, k| s.max(a[(i, k)].abs())));
         }
-        let finite = h.iter().chain(g).chain(a.iter()).chain(b).all(|v| v.is_finite())
+        let finite = [h.as_slice(), g, a.as_slice(), b].into_iter().all(super::all_finite)
             && kinds.iter().all(|k| match *k {
                 RowKind::Elastic(rho) => rho.is_finite() && rho > 0.0,
                 _ => true,

@@ -840,7 +840,7 @@ impl SqpSolver {
             nlp.solve_jy(&mut self.rhs);
             // rhs column 0 = −a, columns 1.. = −S.
             self.rhs.as_mut_slice().iter_mut().for_each(|v| *v = -*v);
-            if !self.rhs.as_slice().iter().all(|v| v.is_finite()) {
+            if !super::all_finite(self.rhs.as_slice()) {
                 report.status = Status::NumericalError;
                 break;
             }
@@ -853,7 +853,7 @@ impl SqpSolver {
                 self.zfull[(ny + j, jf)] = 1.0;
             }
             self.null_space_basis();
-            if !self.qbasis.as_slice().iter().all(|v| v.is_finite()) {
+            if !super::all_finite(self.qbasis.as_slice()) {
                 report.status = Status::NumericalError;
                 break;
             }

@@ -29,6 +29,7 @@ use super::OcpError;
 use super::dense_lu::DenseLu;
 use super::lgl::Lgl;
 use super::problem::{Ocp, OcpCost, ParametricDynamics, PathConstraints, check_tf_bounds};
+use super::schur_lu::{SchurLu, independent_states};
 use super::sqp::{CondensedNlp, IterationStats, SqpReport, SqpSettings, SqpSolver, Status};
 use crate::scalar::cst;
 use nalgebra::{DMatrix, DVector, SMatrix, SVector};
@@ -132,6 +133,12 @@ pub struct LglTranscription<M, C, P, const NX: usize, const NU: usize, const NG:
     lu: DenseLu,
     lu_state: LuState,
     jy: DMatrix<f64>,
+    // Integral form: the states whose rates do not depend on them (`schur_lu`), from the
+    // union of the nonzero patterns of ∂f/∂x seen so far, and J_y's block elimination on them;
+    // `schur_on` when the current factors are the block elimination's.
+    a_pattern: Vec<bool>,
+    schur: Option<SchurLu>,
+    schur_on: bool,
 }
 
 impl<M, C, P, const NX: usize, const NU: usize, const NG: usize, const NP: usize> std::fmt::Debug
@@ -242,6 +249,9 @@ where
             lu: DenseLu::new(n * NX),
             lu_state: LuState::Stale,
             jy: DMatrix::zeros(n * NX, n * NX),
+            a_pattern: vec![false; NX * NX],
+            schur: None,
+            schur_on: false,
         };
         tr.set_horizon(tr.ocp.t0, tr.ocp.tf)?;
         if tr.form == Form::Differential {
@@ -428,9 +438,39 @@ where
     /// Factorise J_y if the last linearisation has not been; `false` when it is singular.
     fn factor_jy(&mut self) -> bool {
         if self.lu_state == LuState::Stale {
-            self.lu_state = if self.lu.factor(&self.jy) { LuState::Factored } else { LuState::Singular };
+            if self.form == Form::Integral {
+                self.update_schur();
+            }
+            let schur = self.schur.as_mut().and_then(|s| s.factor(&self.jy));
+            self.schur_on = schur.is_some();
+            let ok = schur.unwrap_or_else(|| self.lu.factor(&self.jy));
+            self.lu_state = if ok { LuState::Factored } else { LuState::Singular };
         }
         self.lu_state == LuState::Factored
+    }
+
+    /// Grow the pattern of ∂f/∂x by the current nodes' Jacobians and, when it grew, choose the
+    /// block elimination's states again (none: no elimination).
+    fn update_schur(&mut self) {
+        let mut grew = false;
+        for a in &self.ak[1..] {
+            for i in 0..NX {
+                for l in 0..NX {
+                    if a[(i, l)] != 0.0 && !self.a_pattern[i * NX + l] {
+                        self.a_pattern[i * NX + l] = true;
+                        grew = true;
+                    }
+                }
+            }
+        }
+        if grew || self.schur.is_none() {
+            let comps = independent_states(&self.a_pattern, NX);
+            let p: Vec<usize> = (0..self.n).flat_map(|k| comps.iter().map(move |&i| k * NX + i)).collect();
+            let same = self.schur.as_ref().is_some_and(|s| s.p() == p.as_slice());
+            if !same {
+                self.schur = (!p.is_empty()).then(|| SchurLu::new(self.n * NX, p));
+            }
+        }
     }
 
     fn ny_(&self) -> usize {
@@ -534,7 +574,7 @@ where
 }
 
 fn finite(v: &[f64], what: &'static str) -> Result<(), OcpError> {
-    if v.iter().all(|x| x.is_finite()) { Ok(()) } else { Err(OcpError::NonFinite { what }) }
+    if super::all_finite(v) { Ok(()) } else { Err(OcpError::NonFinite { what }) }
 }
 
 impl<M, C, P, const NX: usize, const NU: usize, const NG: usize, const NP: usize> CondensedNlp
@@ -902,7 +942,10 @@ where
 
     fn solve_jy(&mut self, b: &mut DMatrix<f64>) {
         if self.factor_jy() {
-            self.lu.solve_mut(b);
+            match self.schur.as_mut() {
+                Some(s) if self.schur_on => s.solve_mut(b),
+                _ => self.lu.solve_mut(b),
+            }
         } else {
             b.fill(f64::NAN);
         }
@@ -910,7 +953,10 @@ where
 
     fn solve_jy_t(&mut self, b: &mut DVector<f64>) {
         if self.factor_jy() {
-            self.lu.solve_transpose_mut(b);
+            match self.schur.as_mut() {
+                Some(s) if self.schur_on => s.solve_transpose_mut(b),
+                _ => self.lu.solve_transpose_mut(b),
+            }
         } else {
             b.fill(f64::NAN);
         }

@@ -1,0 +1,283 @@
+//! Block elimination for a square matrix whose rows and columns in an index set P form an
+//! identity block: J = [[I, J_PV], [J_VP, J_VV]] (after a symmetric permutation). Then
+//! J = [[I, 0], [J_VP, I]] · [[I, J_PV], [0, S]] with the Schur complement
+//! S = J_VV − J_VP J_PV, and only S (|V| × |V|) is LU-factorised.
+//!
+//! This is the integral-form dynamics Jacobian of a model with kinematic rows: where
+//! ∂f_i/∂x_l = 0 for all i, l ∈ P at every node (q̇ = v: the positions' rates do not depend on
+//! the positions), J_y[P, P] = I exactly. For the 4-state tether half the rows are such, and the
+//! factorisation costs about a quarter of the full LU. det J = det S, so J is singular exactly
+//! when S is; the identity pivot block needs no pivoting.
+
+use super::dense_lu::{DenseLu, fmut, fref};
+use faer::Par;
+use nalgebra::{DMatrix, DVector};
+
+/// The factorisation; see the [module documentation](self).
+#[derive(Debug)]
+pub(crate) struct SchurLu {
+    p: Vec<usize>,
+    v: Vec<usize>,
+    jpv: DMatrix<f64>,
+    jvp: DMatrix<f64>,
+    s: DMatrix<f64>,
+    lu: DenseLu,
+    bp: DMatrix<f64>,
+    bv: DMatrix<f64>,
+}
+
+impl SchurLu {
+    /// For n × n matrices with the identity block on the (sorted, distinct) indices `p`.
+    pub(crate) fn new(n: usize, p: Vec<usize>) -> Self {
+        let v: Vec<usize> = (0..n).filter(|i| p.binary_search(i).is_err()).collect();
+        let (np, nv) = (p.len(), v.len());
+        Self {
+            jpv: DMatrix::zeros(np, nv),
+            jvp: DMatrix::zeros(nv, np),
+            s: DMatrix::zeros(nv, nv),
+            lu: DenseLu::new(nv),
+            bp: DMatrix::zeros(np, 1),
+            bv: DMatrix::zeros(nv, 1),
+            p,
+            v,
+        }
+    }
+
+    /// The index set P.
+    pub(crate) fn p(&self) -> &[usize] {
+        &self.p
+    }
+
+    /// Factorise `j`: `None` when j[P, P] is not exactly the identity (use a full LU then),
+    /// else whether j is nonsingular (the test of [`DenseLu::factor`] on S).
+    pub(crate) fn factor(&mut self, j: &DMatrix<f64>) -> Option<bool> {
+        for (a, &pa) in self.p.iter().enumerate() {
+            for (b, &pb) in self.p.iter().enumerate() {
+                if j[(pa, pb)] != if a == b { 1.0 } else { 0.0 } {
+                    return None;
+                }
+            }
+        }
+        for (b, &vb) in self.v.iter().enumerate() {
+            for (a, &pa) in self.p.iter().enumerate() {
+                self.jpv[(a, b)] = j[(pa, vb)];
+            }
+            for (a, &va) in self.v.iter().enumerate() {
+                self.s[(a, b)] = j[(va, vb)];
+            }
+        }
+        for (b, &pb) in self.p.iter().enumerate() {
+            for (a, &va) in self.v.iter().enumerate() {
+                self.jvp[(a, b)] = j[(va, pb)];
+            }
+        }
+        if self.v.is_empty() {
+            return Some(true);
+        }
+        faer::linalg::matmul::matmul(
+            fmut(&mut self.s),
+            faer::Accum::Add,
+            fref(&self.jvp),
+            fref(&self.jpv),
+            -1.0,
+            Par::Seq,
+        );
+        Some(self.lu.factor(&self.s))
+    }
+
+    fn gather(&mut self, b: &DMatrix<f64>) {
+        let k = b.ncols();
+        if self.bp.ncols() != k {
+            self.bp = DMatrix::zeros(self.p.len(), k);
+            self.bv = DMatrix::zeros(self.v.len(), k);
+        }
+        for c in 0..k {
+            let col = b.column(c);
+            for (a, &i) in self.p.iter().enumerate() {
+                self.bp[(a, c)] = col[i];
+            }
+            for (a, &i) in self.v.iter().enumerate() {
+                self.bv[(a, c)] = col[i];
+            }
+        }
+    }
+
+    fn scatter(&self, b: &mut DMatrix<f64>) {
+        for c in 0..b.ncols() {
+            let mut col = b.column_mut(c);
+            for (a, &i) in self.p.iter().enumerate() {
+                col[i] = self.bp[(a, c)];
+            }
+            for (a, &i) in self.v.iter().enumerate() {
+                col[i] = self.bv[(a, c)];
+            }
+        }
+    }
+
+    /// b ← J⁻¹ b (after a successful [`factor`](Self::factor)): x_V = S⁻¹(b_V − J_VP b_P),
+    /// x_P = b_P − J_PV x_V.
+    pub(crate) fn solve_mut(&mut self, b: &mut DMatrix<f64>) {
+        self.gather(b);
+        if !self.v.is_empty() {
+            let (bp, bv) = (&self.bp, &mut self.bv);
+            faer::linalg::matmul::matmul(
+                fmut(bv),
+                faer::Accum::Add,
+                fref(&self.jvp),
+                fref(bp),
+                -1.0,
+                Par::Seq,
+            );
+            self.lu.solve_mut(&mut self.bv);
+            faer::linalg::matmul::matmul(
+                fmut(&mut self.bp),
+                faer::Accum::Add,
+                fref(&self.jpv),
+                fref(&self.bv),
+                -1.0,
+                Par::Seq,
+            );
+        }
+        self.scatter(b);
+    }
+
+    /// b ← J⁻ᵀ b: Sᵀ x_V = b_V − J_PVᵀ b_P, x_P = b_P − J_VPᵀ x_V.
+    pub(crate) fn solve_transpose_mut(&mut self, b: &mut DVector<f64>) {
+        let bp = DVector::from_iterator(self.p.len(), self.p.iter().map(|&i| b[i]));
+        let mut bv = DVector::from_iterator(self.v.len(), self.v.iter().map(|&i| b[i]));
+        let mut xp = bp.clone();
+        if !self.v.is_empty() {
+            bv.gemv_tr(-1.0, &self.jpv, &bp, 1.0);
+            self.lu.solve_transpose_mut(&mut bv);
+            xp.gemv_tr(-1.0, &self.jvp, &bv, 1.0);
+        }
+        for (a, &i) in self.p.iter().enumerate() {
+            b[i] = xp[a];
+        }
+        for (a, &i) in self.v.iter().enumerate() {
+            b[i] = bv[a];
+        }
+    }
+}
+
+/// The largest set P of state components with ∂f_i/∂x_l = 0 for all i, l ∈ P (an independent
+/// set, self-loops excluded, of the graph i → l when `pattern[i * nx + l]`): exhaustive up to
+/// 12 states, greedy (fewest edges first) beyond. Sorted.
+pub(crate) fn independent_states(pattern: &[bool], nx: usize) -> Vec<usize> {
+    let edge = |i: usize, l: usize| pattern[i * nx + l] || pattern[l * nx + i];
+    let ok = |set: &[usize]| set.iter().all(|&i| set.iter().all(|&l| !edge(i, l)));
+    if nx <= 12 {
+        let mut best: Vec<usize> = Vec::new();
+        for mask in 1u32..(1 << nx) {
+            if (mask.count_ones() as usize) <= best.len() {
+                continue;
+            }
+            let set: Vec<usize> = (0..nx).filter(|&i| mask & (1 << i) != 0).collect();
+            if ok(&set) {
+                best = set;
+            }
+        }
+        return best;
+    }
+    let mut order: Vec<usize> = (0..nx).collect();
+    order.sort_by_key(|&i| (0..nx).filter(|&l| edge(i, l)).count());
+    let mut set = Vec::new();
+    for i in order {
+        set.push(i);
+        if !ok(&set) {
+            set.pop();
+        }
+    }
+    set.sort_unstable();
+    set
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// A matrix with the identity block on `p` and random entries elsewhere.
+    fn structured(n: usize, p: &[usize], seed: u64) -> DMatrix<f64> {
+        let mut r = rand_chacha::ChaCha12Rng::seed_from_u64(seed);
+        let mut j = DMatrix::from_fn(n, n, |_, _| r.random_range(-1.0..1.0));
+        for &a in p {
+            for &b in p {
+                j[(a, b)] = if a == b { 1.0 } else { 0.0 };
+            }
+        }
+        for i in 0..n {
+            j[(i, i)] += 3.0;
+        }
+        for &a in p {
+            j[(a, a)] = 1.0;
+        }
+        j
+    }
+
+    #[test]
+    fn solves_agree_with_the_full_lu() {
+        let n = 24;
+        let p: Vec<usize> = (0..n).filter(|i| i % 4 == 0 || i % 4 == 2).collect();
+        let j = structured(n, &p, 5);
+        let mut s = SchurLu::new(n, p);
+        assert_eq!(s.factor(&j), Some(true));
+        let mut full = DenseLu::new(n);
+        assert!(full.factor(&j));
+        let mut r = rand_chacha::ChaCha12Rng::seed_from_u64(6);
+        let b = DMatrix::from_fn(n, 7, |_, _| r.random_range(-1.0..1.0));
+        let (mut x, mut y) = (b.clone(), b.clone());
+        s.solve_mut(&mut x);
+        full.solve_mut(&mut y);
+        // Both backward stable on a well-conditioned J: agreement to rounding.
+        assert!((&x - &y).norm() <= 1e-13 * y.norm(), "{}", (&x - &y).norm());
+        assert!((&j * &x - &b).norm() <= 1e-13 * b.norm());
+        let c = DVector::from_iterator(n, (0..n).map(|i| (i as f64).cos()));
+        let mut xt = c.clone();
+        s.solve_transpose_mut(&mut xt);
+        assert!((j.transpose() * &xt - &c).norm() <= 1e-13 * c.norm());
+    }
+
+    #[test]
+    fn wrong_structure_and_singularity_are_reported() {
+        let n = 8;
+        let p = vec![1, 5];
+        let mut j = structured(n, &p, 7);
+        let mut s = SchurLu::new(n, p.clone());
+        j[(1, 5)] = 1e-300;
+        assert_eq!(s.factor(&j), None);
+        let mut j = structured(n, &p, 7);
+        // Column 3 = column 0 (P rows included: they are off the identity block): singular.
+        for i in 0..n {
+            j[(i, 3)] = j[(i, 0)];
+        }
+        assert_eq!(s.factor(&j), Some(false));
+        // All of J the identity block: solves are the identity.
+        let mut s = SchurLu::new(3, vec![0, 1, 2]);
+        assert_eq!(s.factor(&DMatrix::identity(3, 3)), Some(true));
+        let mut b = DMatrix::from_element(3, 2, 2.5);
+        s.solve_mut(&mut b);
+        assert!(b.iter().all(|&v| v == 2.5));
+    }
+
+    #[test]
+    fn independent_states_of_a_mechanical_pattern() {
+        // [θ, θ′, Λ, Λ′]: θ̇ = θ′, Λ̇ = Λ′, the accelerations depend on everything.
+        let t = true;
+        let f = false;
+        let pat = [f, t, f, f, t, t, t, t, f, f, f, t, t, t, t, t];
+        assert_eq!(independent_states(&pat, 4), vec![0, 2]);
+        // No structure: nothing to split.
+        assert!(independent_states(&[true; 9], 3).is_empty());
+        // Greedy beyond 12 states: 13 decoupled double integrators' positions.
+        let nx = 26;
+        let mut pat = vec![false; nx * nx];
+        for i in 0..13 {
+            pat[(2 * i) * nx + 2 * i + 1] = true;
+            pat[(2 * i + 1) * nx + 2 * i + 1] = true;
+        }
+        let set = independent_states(&pat, nx);
+        assert_eq!(set.len(), 13);
+        assert!(set.iter().all(|&i| !pat[i * nx + i]));
+    }
+}

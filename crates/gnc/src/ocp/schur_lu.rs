@@ -51,24 +51,26 @@ impl SchurLu {
     /// Factorise `j`: `None` when j[P, P] is not exactly the identity (use a full LU then),
     /// else whether j is nonsingular (the test of [`DenseLu::factor`] on S).
     pub(crate) fn factor(&mut self, j: &DMatrix<f64>) -> Option<bool> {
-        for (a, &pa) in self.p.iter().enumerate() {
-            for (b, &pb) in self.p.iter().enumerate() {
-                if j[(pa, pb)] != if a == b { 1.0 } else { 0.0 } {
-                    return None;
-                }
+        let n = j.nrows();
+        let js = j.as_slice();
+        let (np, nv) = (self.p.len(), self.v.len());
+        for (b, &pb) in self.p.iter().enumerate() {
+            let col = &js[pb * n..(pb + 1) * n];
+            if !self.p.iter().enumerate().all(|(a, &pa)| col[pa] == if a == b { 1.0 } else { 0.0 }) {
+                return None;
+            }
+            let dst = &mut self.jvp.as_mut_slice()[b * nv..(b + 1) * nv];
+            for (d, &va) in dst.iter_mut().zip(&self.v) {
+                *d = col[va];
             }
         }
         for (b, &vb) in self.v.iter().enumerate() {
-            for (a, &pa) in self.p.iter().enumerate() {
-                self.jpv[(a, b)] = j[(pa, vb)];
+            let col = &js[vb * n..(vb + 1) * n];
+            for (d, &pa) in self.jpv.as_mut_slice()[b * np..(b + 1) * np].iter_mut().zip(&self.p) {
+                *d = col[pa];
             }
-            for (a, &va) in self.v.iter().enumerate() {
-                self.s[(a, b)] = j[(va, vb)];
-            }
-        }
-        for (b, &pb) in self.p.iter().enumerate() {
-            for (a, &va) in self.v.iter().enumerate() {
-                self.jvp[(a, b)] = j[(va, pb)];
+            for (d, &va) in self.s.as_mut_slice()[b * nv..(b + 1) * nv].iter_mut().zip(&self.v) {
+                *d = col[va];
             }
         }
         if self.v.is_empty() {

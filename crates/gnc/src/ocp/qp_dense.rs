@@ -264,7 +264,7 @@ impl DenseQp {
             let dd = self.d.norm_squared();
             if zn <= 1e-20 * dd {
                 // Dependent on the equalities already active: consistent or not.
-                if -s > self.tol(b, i) {
+                if -s > self.tol(b, i, self.x.amax()) {
                     return Ok(self.finish(QpStatus::Infeasible, kinds));
                 }
                 continue;
@@ -280,12 +280,13 @@ impl DenseQp {
             // The most violated row (in its current orientation), violation scaled by ‖a_i‖.
             let mut p = usize::MAX;
             let mut worst = 0.0;
+            let xmax = self.x.amax();
             for i in 0..m {
                 if self.is_active[i] || kinds[i] == RowKind::Eq {
                     continue;
                 }
                 let s = self.slack(a, b, i);
-                if -s > self.tol(b, i) {
+                if -s > self.tol(b, i, xmax) {
                     let v = -s / self.anorm[i].max(f64::MIN_POSITIVE);
                     if v > worst {
                         worst = v;
@@ -381,8 +382,9 @@ impl DenseQp {
         self.sigma[i] * s
     }
 
-    fn tol(&self, b: &[f64], i: usize) -> f64 {
-        self.settings.feas_tol * 1.0f64.max(b[i].abs()).max(self.anorm[i] * self.x.amax())
+    /// Row i's feasibility tolerance, with xmax = ‖x‖∞.
+    fn tol(&self, b: &[f64], i: usize, xmax: f64) -> f64 {
+        self.settings.feas_tol * 1.0f64.max(b[i].abs()).max(self.anorm[i] * xmax)
     }
 
     /// n_p = −σ_p a_p (the constraint as n_pᵀx ≥ β_p).

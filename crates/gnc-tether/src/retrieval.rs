@@ -32,6 +32,17 @@ impl OcpCost<4, 1> for LengthAccelerationCost {
         let a = ClassicTether.f(t, x, u)[3];
         a * a
     }
+    // The transcription has Λ″ = ẋ[3] in hand already.
+    fn lagrange_with_rates<S: Scalar>(
+        &self,
+        _t: S,
+        _x: &SVector<S, 4>,
+        _u: &SVector<S, 1>,
+        _p: &SVector<S, 0>,
+        xdot: &SVector<S, 4>,
+    ) -> S {
+        xdot[3] * xdot[3]
+    }
 }
 
 /// The optimal-control problem type of retrieval and deployment.
@@ -152,4 +163,29 @@ pub fn solve(
     let mut s = problem.solver(lgl, sqp)?;
     let (x, u) = problem.guess();
     s.solve_from(x, u)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use num_dual::Dual64;
+
+    #[test]
+    fn the_rate_form_of_the_cost_is_the_cost() {
+        // lagrange_with_rates(x, u, f(x, u)) must be lagrange(x, u), values and derivatives.
+        for k in 0..20 {
+            let s = k as f64;
+            let x = Vector4::new(0.3 * s.sin(), 0.2 * s.cos(), 0.1 + 0.05 * s, -0.1 * (0.7 * s).sin());
+            let u = Vector1::new(0.5 + 0.1 * s);
+            let xd = x.map(Dual64::from_re);
+            let mut ud = u.map(Dual64::from_re);
+            ud[0].eps = 1.0;
+            let t = Dual64::from_re(0.0);
+            let f = ClassicTether.f(t, &xd, &ud);
+            let a = LengthAccelerationCost.lagrange(t, &xd, &ud);
+            let b = LengthAccelerationCost.lagrange_with_rates(t, &xd, &ud, &SVector::zeros(), &f);
+            assert_eq!(a.re, b.re);
+            assert_eq!(a.eps, b.eps);
+        }
+    }
 }

@@ -85,6 +85,23 @@ pub trait OcpCost<const NX: usize, const NU: usize, const NP: usize = 0> {
         let _ = p;
         self.lagrange(t, x, u)
     }
+    /// Running cost given the state rates ẋ = f(t, x, u, p) that the transcription has just
+    /// evaluated at the same point (default [`lagrange_p`](Self::lagrange_p), ignoring them).
+    /// Override it for a cost on the rates — an acceleration or a jerk penalty — so the model is
+    /// not evaluated a second time inside the cost (in the Hessian that is once per pair of
+    /// variables per node). It must equal `lagrange_p(t, x, u, p)` whenever `xdot` is the
+    /// model's f there.
+    fn lagrange_with_rates<S: Scalar>(
+        &self,
+        t: S,
+        x: &SVector<S, NX>,
+        u: &SVector<S, NU>,
+        p: &SVector<S, NP>,
+        xdot: &SVector<S, NX>,
+    ) -> S {
+        let _ = xdot;
+        self.lagrange_p(t, x, u, p)
+    }
     /// Terminal cost with the parameters, Φ(t_f, x_f, p) (default [`mayer`](Self::mayer)).
     fn mayer_p<S: Scalar>(&self, tf: S, xf: &SVector<S, NX>, p: &SVector<S, NP>) -> S {
         let _ = p;

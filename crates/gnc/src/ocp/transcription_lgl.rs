@@ -636,7 +636,9 @@ where
             let x = self.node_x(y, w, k);
             let u = self.node_u(w, k);
             self.fk[k] = self.ocp.model.f_p(self.t[k], &x, &u, &p);
-            cost += self.h * self.lgl.weights()[k] * self.ocp.cost.lagrange_p(self.t[k], &x, &u, &p);
+            cost += self.h
+                * self.lgl.weights()[k]
+                * self.ocp.cost.lagrange_with_rates(self.t[k], &x, &u, &p, &self.fk[k]);
         }
         cost += self.ocp.cost.mayer_p(self.t[n], &self.node_x(y, w, n), &p);
         match self.form {
@@ -700,7 +702,7 @@ where
             let pl = p.map(DualSVec64::<NX>::from_re);
             let td: DualSVec64<NX> = cst(tk);
             let fx = self.ocp.model.f_p(td, &xd, &ul, &pl);
-            let lx = self.ocp.cost.lagrange_p(td, &xd, &ul, &pl);
+            let lx = self.ocp.cost.lagrange_with_rates(td, &xd, &ul, &pl, &fx);
             for i in 0..NX {
                 self.fk[k][i] = fx[i].re;
                 let e = eps(&fx[i]);
@@ -718,7 +720,7 @@ where
             let plu = p.map(DualSVec64::<NU>::from_re);
             let tu: DualSVec64<NU> = cst(tk);
             let fu = self.ocp.model.f_p(tu, &xl, &ud, &plu);
-            let lu = self.ocp.cost.lagrange_p(tu, &xl, &ud, &plu);
+            let lu = self.ocp.cost.lagrange_with_rates(tu, &xl, &ud, &plu, &fu);
             for i in 0..NX {
                 let e = eps(&fu[i]);
                 for m in 0..NU {
@@ -748,7 +750,7 @@ where
                 for i in 0..NX {
                     self.pk[k].set_row(i, &eps(&fp[i]).transpose());
                 }
-                let gl = eps(&self.ocp.cost.lagrange_p(tp, &xp, &up, &pd));
+                let gl = eps(&self.ocp.cost.lagrange_with_rates(tp, &xp, &up, &pd, &fp));
                 for m in 0..NP {
                     grad[self.z_p(m)] += wk * gl[m];
                 }
@@ -769,7 +771,8 @@ where
                 for i in 0..NX {
                     self.ftk[k][i] = eps1(&(ft[i] * ht));
                 }
-                let lt = self.ocp.cost.lagrange_p(tt, &x1, &u1, &p1) * ht * self.lgl.weights()[k];
+                let lt =
+                    self.ocp.cost.lagrange_with_rates(tt, &x1, &u1, &p1, &ft) * ht * self.lgl.weights()[k];
                 let z = self.z_tf();
                 grad[z] += eps1(&lt);
                 if NG > 0 {
@@ -1046,7 +1049,7 @@ where
                     set_dir(&mut xh, &mut uh, &mut tfh, &mut ph, nt, b, false);
                     let (th, hh) = if free { self.time_at(k, tfh) } else { (cst(tk), cst(h)) };
                     let fv = self.ocp.model.f_p(th, &xh, &uh, &ph);
-                    let lag = self.ocp.cost.lagrange_p(th, &xh, &uh, &ph);
+                    let lag = self.ocp.cost.lagrange_with_rates(th, &xh, &uh, &ph, &fv);
                     let mut s = if free { lag * (hh * self.lgl.weights()[k]) } else { lag * wk };
                     for i in 0..NX {
                         if free {

@@ -125,7 +125,10 @@ pub enum QpBackend {
     /// The dense Goldfarb–Idnani dual active-set method of [`super::qp_dense`] on the same QP
     /// with the slacks eliminated (elastic rows with multipliers bounded by the elastic
     /// penalty). Falls back to clarabel for a QP it does not solve (e.g. a reduced Hessian
-    /// that is only semidefinite).
+    /// that is only semidefinite). The default: the condensed QP is small and dense, and an
+    /// active-set method re-solves it in a few pivots where an interior point needs its full
+    /// iteration count (the retrieval's warm re-solve, N = 32: 4 active-set iterations per QP
+    /// against clarabel's 17; 0.78 ms against 5.1 ms for the whole re-solve).
     #[default]
     DenseActiveSet,
 }

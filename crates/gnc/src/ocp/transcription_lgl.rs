@@ -24,6 +24,15 @@
 //! node blocks coupled by I (or D), the Lagrangian Hessian is the sum of one dense element
 //! block per node on (x_k, u_k, \[t_f\], p) (block diagonal in (x_k, u_k); t_f and p couple
 //! all nodes).
+//!
+//! J_y = ∂c/∂y is factorised once per iteration, lazily. In the integral form, the states P
+//! whose rates do not depend on them (∂f_i/∂x_l = 0 for i, l ∈ P at every node, e.g. the
+//! kinematic rows q̇ = v of a mechanical model) make J_y[P, P] = I exactly, and J_y is
+//! factorised by block elimination on them: only the Schur complement on the other states is
+//! LU-factorised (for the 4-state tether, 64 × 64 instead of 128 × 128). P is found from the
+//! nonzero pattern of ∂f/∂x seen so far (grown at every factorisation, P re-chosen when it
+//! grows), and the identity block is checked exactly before each use; otherwise, and in the
+//! differential form, the full LU.
 
 use super::OcpError;
 use super::dense_lu::DenseLu;

@@ -80,6 +80,10 @@ fn bench_json_reports_the_integrator_figures() {
         assert!(v[k]["median"].as_f64().unwrap() > 0.0, "{k}: {v}");
         assert_eq!(v[k]["unit"], "ns");
     }
+    // The filter selects figures, not only sources.
+    let o = gnc(&["bench", "--json", "--filter", "integrate.rk4"], &d);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v.as_object().unwrap().keys().collect::<Vec<_>>(), ["integrate.rk4_step_6"]);
 }
 
 #[test]

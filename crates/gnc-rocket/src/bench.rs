@@ -71,5 +71,17 @@ pub fn env_batch_steps_per_s(budget_s: f64, threads: usize) -> Figure {
 
 /// The crate's figures (about 1.5 s each).
 pub fn figures() -> Vec<Figure> {
-    vec![env_steps_per_s(1.5), env_batch_steps_per_s(1.5, 2)]
+    figures_where(&|_| true)
+}
+
+/// The figures whose name `keep` accepts (the others are not timed).
+pub fn figures_where(keep: &dyn Fn(&str) -> bool) -> Vec<Figure> {
+    let mut out = Vec::new();
+    if keep("rocket.env_steps_per_s") {
+        out.push(env_steps_per_s(1.5));
+    }
+    if keep("rocket.env_batch_steps_per_s") {
+        out.push(env_batch_steps_per_s(1.5, 2));
+    }
+    out
 }

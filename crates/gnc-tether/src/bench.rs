@@ -73,33 +73,52 @@ fn step<F: Filter<4, 1>>(f: &mut F, tr: &Track, k: &mut usize) {
 /// # Panics
 /// Never on the built-in, validated setup (the constructors' `expect`s cannot fail).
 pub fn figures() -> Vec<Figure> {
+    figures_where(&|_| true)
+}
+
+/// The estimator figures whose name `keep` accepts (the others are not timed).
+///
+/// # Panics
+/// As [`figures`].
+pub fn figures_where(keep: &dyn Fn(&str) -> bool) -> Vec<Figure> {
     let tr = track(1);
     let process = planar_process(1e-6, 1e-6).expect("valid noise");
     let mut out = Vec::new();
 
-    let mut ckf = Ckf::new(process.clone(), 0.0, tr.x0, tr.p0).expect("valid");
-    let mut k = 0usize;
-    out.push(time_per_call("estimate.ckf_step_tether", Unit::Us, BUDGET_S, || {
-        if k == STEPS {
-            k = 0;
-            ckf.reset(0.0, tr.x0, tr.p0).expect("valid initial estimate");
-        }
-        let t = (k + 1) as f64 * DT;
-        let _ = ckf.step_seed(t, &tr.u[k], &PlanarTensionReel, &tr.y[k], &tr.r);
-        k += 1;
-    }));
-
-    let mut sr = SrCkf::new(process.clone(), 0.0, tr.x0, tr.p0).expect("valid");
-    let mut k = 0usize;
-    out.push(time_per_call("estimate.srckf_step_tether", Unit::Us, BUDGET_S, || step(&mut sr, &tr, &mut k)));
-
-    let mut ukf = Ukf::new(process.clone(), UkfSettings::default(), 0.0, tr.x0, tr.p0).expect("valid");
-    let mut k = 0usize;
-    out.push(time_per_call("estimate.ukf_step_tether", Unit::Us, BUDGET_S, || step(&mut ukf, &tr, &mut k)));
-
-    let mut ekf = Ekf::new(process, 0.0, tr.x0, tr.p0).expect("valid");
-    let mut k = 0usize;
-    out.push(time_per_call("estimate.ekf_step_tether", Unit::Us, BUDGET_S, || step(&mut ekf, &tr, &mut k)));
+    if keep("estimate.ckf_step_tether") {
+        let mut ckf = Ckf::new(process.clone(), 0.0, tr.x0, tr.p0).expect("valid");
+        let mut k = 0usize;
+        out.push(time_per_call("estimate.ckf_step_tether", Unit::Us, BUDGET_S, || {
+            if k == STEPS {
+                k = 0;
+                ckf.reset(0.0, tr.x0, tr.p0).expect("valid initial estimate");
+            }
+            let t = (k + 1) as f64 * DT;
+            let _ = ckf.step_seed(t, &tr.u[k], &PlanarTensionReel, &tr.y[k], &tr.r);
+            k += 1;
+        }));
+    }
+    if keep("estimate.srckf_step_tether") {
+        let mut sr = SrCkf::new(process.clone(), 0.0, tr.x0, tr.p0).expect("valid");
+        let mut k = 0usize;
+        out.push(time_per_call("estimate.srckf_step_tether", Unit::Us, BUDGET_S, || {
+            step(&mut sr, &tr, &mut k)
+        }));
+    }
+    if keep("estimate.ukf_step_tether") {
+        let mut ukf = Ukf::new(process.clone(), UkfSettings::default(), 0.0, tr.x0, tr.p0).expect("valid");
+        let mut k = 0usize;
+        out.push(time_per_call("estimate.ukf_step_tether", Unit::Us, BUDGET_S, || {
+            step(&mut ukf, &tr, &mut k)
+        }));
+    }
+    if keep("estimate.ekf_step_tether") {
+        let mut ekf = Ekf::new(process, 0.0, tr.x0, tr.p0).expect("valid");
+        let mut k = 0usize;
+        out.push(time_per_call("estimate.ekf_step_tether", Unit::Us, BUDGET_S, || {
+            step(&mut ekf, &tr, &mut k)
+        }));
+    }
     out
 }
 

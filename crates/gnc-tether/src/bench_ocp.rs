@@ -50,12 +50,20 @@ fn warm(name: &str, nodes: usize) -> Option<Figure> {
 /// The figures `ocp.retrieval_n32_cold`, `ocp.retrieval_n32_warm`, `ocp.retrieval_n64_cold`
 /// (milliseconds per solve; a figure whose setup fails is left out).
 pub fn figures() -> Vec<Figure> {
-    [
-        cold("ocp.retrieval_n32_cold", 32),
-        warm("ocp.retrieval_n32_warm", 32),
-        cold("ocp.retrieval_n64_cold", 64),
-    ]
-    .into_iter()
-    .flatten()
-    .collect()
+    figures_where(&|_| true)
+}
+
+/// The figures whose name `keep` accepts (the others are not timed).
+pub fn figures_where(keep: &dyn Fn(&str) -> bool) -> Vec<Figure> {
+    let mut out = Vec::new();
+    for (name, nodes, is_warm) in [
+        ("ocp.retrieval_n32_cold", 32, false),
+        ("ocp.retrieval_n32_warm", 32, true),
+        ("ocp.retrieval_n64_cold", 64, false),
+    ] {
+        if keep(name) {
+            out.extend(if is_warm { warm(name, nodes) } else { cold(name, nodes) });
+        }
+    }
+    out
 }

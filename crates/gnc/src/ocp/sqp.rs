@@ -412,6 +412,9 @@ pub struct SqpSolver {
     zero_lambda: Vec<f64>,
     zero_mu: Vec<f64>,
     dz_main: Vec<f64>,
+    zp_main: DVector<f64>,
+    g0_main: DVector<f64>,
+    gr_main: DVector<f64>,
     lam_rhs: DVector<f64>,
     yt: Vec<f64>,
     wt: Vec<f64>,
@@ -523,6 +526,9 @@ impl SqpSolver {
             zero_lambda: vec![0.0; ny],
             zero_mu: vec![0.0; ng],
             dz_main: vec![0.0; ny + nw],
+            zp_main: DVector::zeros(ny + nw),
+            g0_main: DVector::zeros(ng),
+            gr_main: DVector::zeros(nf),
             lam_rhs: DVector::zeros(ny),
             yt: vec![0.0; ny],
             wt: vec![0.0; nw],
@@ -870,7 +876,7 @@ impl SqpSolver {
             self.reduce_constraint_jacobian();
             // First-iteration multiplier estimate from y-stationarity.
             if !self.have_duals || self.settings.least_squares_multipliers {
-                self.estimate_lambda(nlp, false);
+                self.estimate_lambda(nlp);
                 self.have_duals = true;
             }
             // 2. Exact Lagrangian Hessian blocks and the reduced Hessian.
@@ -919,8 +925,7 @@ impl SqpSolver {
                 }
             };
             qp_total += qp_iters;
-            // Step in w and the slacks' linearised violation.
-            let d: Vec<f64> = self.qp_x[..nf].to_vec();
+            // The slacks' linearised violation (the step in w is qp_x[..nf]).
             let v_lin: f64 = self.qp_x[nf..].iter().map(|v| v.max(0.0)).sum();
             // Multipliers μ, ν from the QP duals.
             self.mu.iter_mut().for_each(|v| *v = 0.0);
@@ -982,7 +987,7 @@ impl SqpSolver {
                 && dual <= self.settings.tol_dual
                 && compl <= self.settings.tol_compl
             {
-                self.estimate_lambda(nlp, true);
+                self.estimate_lambda(nlp);
                 self.stats.push(st);
                 report.status = Status::Converged;
                 self.warm = true;
@@ -1004,7 +1009,7 @@ impl SqpSolver {
                 stall = 0;
             }
             // 4. Full step dz = zp + Q d and the dynamics multipliers.
-            self.step_from(&d);
+            self.step_from_qp();
             self.hess_times_dz();
             for k in 0..ny {
                 let mut s = self.grad[k] + self.hz[k];
@@ -1205,11 +1210,11 @@ impl SqpSolver {
         }
     }
 
-    /// dz = zp + Q d.
-    fn step_from(&mut self, d: &[f64]) {
+    /// dz = zp + Q d, d = the QP's step (`qp_x[..nf]`).
+    fn step_from_qp(&mut self) {
         self.dz.copy_from_slice(self.zp.as_slice());
         let mut dz = nalgebra::DVectorViewMut::from_slice(&mut self.dz, self.ny + self.nw);
-        dz.gemv(1.0, &self.qbasis, &nalgebra::DVectorView::from_slice(d, self.nf), 1.0);
+        dz.gemv(1.0, &self.qbasis, &nalgebra::DVectorView::from_slice(&self.qp_x[..self.nf], self.nf), 1.0);
     }
 
     /// gr = Qᵀ(∇f + H zp) (overwrites `dz` and `hz`).
@@ -1231,15 +1236,16 @@ impl SqpSolver {
         phi0: f64,
         dphi: f64,
     ) -> Result<Option<f64>, OcpError> {
-        let (ny, nw, nf) = (self.ny, self.nw, self.nf);
+        let (ny, nw) = (self.ny, self.nw);
         self.dz_main.copy_from_slice(&self.dz);
         for v in 0..ny {
             self.corr[(v, 0)] = self.ct[v] + self.c[v];
         }
         nlp.solve_jy(&mut self.corr);
-        let zp_main = self.zp.clone();
-        let g0_main = self.g0.clone();
-        let gr_main = self.gr.clone();
+        // The main step's zp, g0, gr are kept in the `_main` buffers and swapped back below.
+        self.zp_main.copy_from(&self.zp);
+        self.g0_main.copy_from(&self.g0);
+        self.gr_main.copy_from(&self.gr);
         self.offsets_from_corr();
         // g offset: g(z+dz) − G dz + G zp_soc.
         for r in 0..self.ng {
@@ -1253,8 +1259,7 @@ impl SqpSolver {
         self.add_augmented_linear_term();
         let mut out = None;
         if self.solve_qp_screened(rho)?.is_some() {
-            let d: Vec<f64> = self.qp_x[..nf].to_vec();
-            self.step_from(&d);
+            self.step_from_qp();
             for v in 0..ny {
                 self.yt[v] = self.y[v] + self.dz[v];
             }
@@ -1271,15 +1276,15 @@ impl SqpSolver {
                 Err(e) => return Err(e),
             }
         }
-        self.zp = zp_main;
-        self.g0 = g0_main;
-        self.gr = gr_main;
+        std::mem::swap(&mut self.zp, &mut self.zp_main);
+        std::mem::swap(&mut self.g0, &mut self.g0_main);
+        std::mem::swap(&mut self.gr, &mut self.gr_main);
         self.dz.copy_from_slice(&self.dz_main);
         Ok(out)
     }
 
     /// λ = −J_y⁻ᵀ(∇_y f + G_yᵀμ) (the y-stationarity estimate; needs a current factorisation).
-    fn estimate_lambda<N: CondensedNlp + ?Sized>(&mut self, nlp: &mut N, _final: bool) {
+    fn estimate_lambda<N: CondensedNlp + ?Sized>(&mut self, nlp: &mut N) {
         for k in 0..self.ny {
             let mut s = self.grad[k];
             for r in 0..self.ng {

@@ -130,18 +130,20 @@ fn minimum_time_bang_bang() {
     // with a jump in its second derivative converges like N^{-2}. Measured (integral form):
     // relative t_f errors 1.2e-2, 3.1e-3, 7.8e-4 at N = 8, 16, 32, i.e. ≈ 0.8/N², always
     // above t_f* (the bounds hold at the nodes only, but the polynomial state must still
-    // reach the target). The test asserts error < 1/N² and the N^{-2} rate (a ratio > 3 per
-    // doubling). The differential form is checked at N = 8 (3.7e-2 measured; its SQP stops
-    // with `NumericalError` on the first QP at N = 16 and 32 from this guess — an LP-like QP,
-    // J = t_f having no curvature; see the report in the commit message).
+    // reach the target). The differential form: 3.7e-2, 7.6e-3, 1.6e-3, i.e. ≈ 1.9/N². The
+    // test asserts error < 1/N² (integral) and < 4/N² (differential), and the N^{-2} rate (a
+    // ratio > 3 per doubling) for both. Its first QPs have no curvature along u (linear in the
+    // dynamics and absent from J = t_f): the dense QP's proximal fallback solves them.
     let x0 = 1.0f64;
     let tf_star = 2.0 * x0.sqrt();
-    let mut last = f64::INFINITY;
+    let mut last = [f64::INFINITY; 2];
     for (form, n, tol) in [
         (Form::Integral, 8, 1.0 / 64.0),
         (Form::Integral, 16, 1.0 / 256.0),
         (Form::Integral, 32, 1.0 / 1024.0),
-        (Form::Differential, 8, 5e-2),
+        (Form::Differential, 8, 4.0 / 64.0),
+        (Form::Differential, 16, 4.0 / 256.0),
+        (Form::Differential, 32, 4.0 / 1024.0),
     ] {
         {
             let mut s = LglSolver::new(min_time(x0), lgl(n, form), sqp()).unwrap();
@@ -154,10 +156,9 @@ fn minimum_time_bang_bang() {
             assert_eq!(sol.status, Status::Converged, "{form:?} N = {n}: {} iterations", sol.iterations);
             assert!(err < tol, "{form:?} N = {n}: t_f = {} vs {tf_star}", sol.tf);
             assert!(sol.tf > tf_star, "{form:?} N = {n}");
-            if form == Form::Integral {
-                assert!(err < last / 3.0, "{form:?} N = {n}: {err:e} after {last:e}");
-                last = err;
-            }
+            let last = &mut last[usize::from(form == Form::Differential)];
+            assert!(err < *last / 3.0, "{form:?} N = {n}: {err:e} after {last:e}");
+            *last = err;
             assert!((sol.cost - sol.tf).abs() < 1e-12);
             assert!(sol.u.iter().all(|u| u[0].abs() <= 1.0 + 1e-9));
             // Bang-bang: u = −1 at the start, +1 at the end.

@@ -124,8 +124,10 @@ pub enum QpBackend {
     Clarabel,
     /// The dense Goldfarb–Idnani dual active-set method of [`super::qp_dense`] on the same QP
     /// with the slacks eliminated (elastic rows with multipliers bounded by the elastic
-    /// penalty). Falls back to clarabel for a QP it does not solve (e.g. a reduced Hessian
-    /// that is only semidefinite). The default: the condensed QP is small and dense, and an
+    /// penalty). A reduced Hessian it finds not positive definite (no curvature along some
+    /// directions: a control entering linearly with a linear cost) gets a proximal term of
+    /// 1e-4 times its diagonal scale and one more try; a QP it still does not solve goes to
+    /// clarabel. The default: the condensed QP is small and dense, and an
     /// active-set method re-solves it in a few pivots where an interior point needs its full
     /// iteration count (the retrieval's warm re-solve, N = 32: 4 active-set iterations per QP
     /// against clarabel's 17; 0.78 ms against 5.1 ms for the whole re-solve).
@@ -457,6 +459,10 @@ fn l1_violation(v: &[f64], lo: &[f64], hi: &[f64]) -> (f64, f64) {
     }
     (s, m)
 }
+
+/// The proximal weight, relative to the reduced Hessian's diagonal scale, that makes a QP
+/// the dense solver found not strictly convex solvable (see `solve_qp_dense`).
+const FLAT_FLOOR: f64 = 1e-4;
 
 impl SqpSolver {
     /// A solver sized for `nlp`.
@@ -1541,7 +1547,19 @@ impl SqpSolver {
                 Row::SlackP(_) | Row::SlackN(_) => {}
             }
         }
-        let status = qp.solve(&self.hr, self.gr.as_slice(), &self.dq_a, &self.dq_b, &self.dq_kinds)?;
+        let mut status = qp.solve(&self.hr, self.gr.as_slice(), &self.dq_a, &self.dq_b, &self.dq_kinds)?;
+        if status == QpStatus::NotConvex {
+            // Positive definite only through the rounding-level shift of `regularize`: no
+            // curvature along some directions (a control that enters linearly, a linear cost).
+            // A proximal term keeps the QP strictly convex and the step finite; the line
+            // search and the next, exact linearisation take it from there.
+            let nf = self.nf;
+            let scale = (0..nf).fold(1.0f64, |m, i| m.max(self.hr[(i, i)].abs()));
+            for i in 0..nf {
+                self.hr[(i, i)] += FLAT_FLOOR * scale;
+            }
+            status = qp.solve(&self.hr, self.gr.as_slice(), &self.dq_a, &self.dq_b, &self.dq_kinds)?;
+        }
         if status != QpStatus::Solved {
             return Ok(None);
         }

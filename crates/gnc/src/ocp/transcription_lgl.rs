@@ -1345,3 +1345,75 @@ where
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dynamics::Dynamics;
+    use crate::scalar::Scalar;
+    use nalgebra::{Vector1, Vector3};
+
+    /// θ̇ = ω, ω̇ = −sin θ − 0.1ω + u, ṡ = ω cos θ + sθ: θ's rate depends on neither θ
+    /// nor s, but ṡ on both and ω̇ on ω, so the largest independent set is P = {θ}.
+    struct Model;
+    impl Dynamics<3, 1> for Model {
+        fn f<S: Scalar>(&self, _t: S, x: &SVector<S, 3>, u: &SVector<S, 1>) -> SVector<S, 3> {
+            let (th, om, s) = (x[0], x[1], x[2]);
+            SVector::<S, 3>::new(om, -th.sin() - cst::<S>(0.1) * om + u[0], om * th.cos() + s * th)
+        }
+    }
+    struct Energy;
+    impl OcpCost<3, 1> for Energy {
+        fn lagrange<S: Scalar>(&self, _t: S, _x: &SVector<S, 3>, u: &SVector<S, 1>) -> S {
+            u[0] * u[0]
+        }
+    }
+
+    fn linearised(form: Form) -> LglTranscription<Model, Energy, super::super::NoPath, 3, 1, 0> {
+        let ocp = Ocp::builder(Model, Energy)
+            .horizon(0.0, 2.0)
+            .initial_state(Vector3::new(0.3, 0.0, 0.1))
+            .terminal_state(Vector3::zeros())
+            .build()
+            .unwrap();
+        let mut tr = LglTranscription::new(ocp, &LglSettings { nodes: 9, form }).unwrap();
+        let n = 9;
+        let x: Vec<_> =
+            (0..=n).map(|k| Vector3::new(0.3 + 0.1 * k as f64, 0.2 - 0.05 * k as f64, 0.1)).collect();
+        let u: Vec<_> = (0..=n).map(|k| Vector1::new((k as f64).sin())).collect();
+        let (mut y, mut w) = (vec![0.0; tr.ny()], vec![0.0; tr.nw()]);
+        tr.pack(&x, &u, &mut y, &mut w);
+        let mut grad = vec![0.0; tr.ny() + tr.nw()];
+        let mut jw = DMatrix::zeros(tr.ny(), tr.nw());
+        let mut gjac = DMatrix::zeros(tr.ng(), tr.ny() + tr.nw());
+        assert!(tr.linearize(&y, &w, &mut grad, &mut jw, &mut gjac).unwrap());
+        tr
+    }
+
+    #[test]
+    fn block_elimination_solves_as_the_full_lu() {
+        // θ̇ = ω depends on neither θ nor s; ṡ depends on s: P = {θ}, the Schur complement is
+        // on (ω, s) at every node.
+        let mut tr = linearised(Form::Integral);
+        let ny = tr.ny();
+        let mut b = DMatrix::from_fn(ny, 3, |i, j| ((i * 7 + j * 3) as f64).sin());
+        let b0 = b.clone();
+        tr.solve_jy(&mut b);
+        assert!(tr.schur_on, "the block elimination was not used");
+        assert_eq!(tr.schur.as_ref().unwrap().p(), (0..9).map(|k| 3 * k).collect::<Vec<_>>().as_slice());
+        let mut full = DenseLu::new(ny);
+        assert!(full.factor(&tr.jy));
+        let mut x = b0.clone();
+        full.solve_mut(&mut x);
+        assert!((&b - &x).norm() <= 1e-12 * x.norm(), "{}", (&b - &x).norm());
+        let c = DVector::from_fn(ny, |i, _| (i as f64).cos());
+        let mut xt = c.clone();
+        tr.solve_jy_t(&mut xt);
+        assert!((tr.jy.transpose() * &xt - &c).norm() <= 1e-12 * c.norm());
+        // The differential form keeps the full LU.
+        let mut tr = linearised(Form::Differential);
+        let mut b = b0;
+        tr.solve_jy(&mut b);
+        assert!(!tr.schur_on);
+    }
+}

@@ -164,6 +164,11 @@ pub(crate) fn gemm_nt(dst: &mut DMatrix<f64>, a: &DMatrix<f64>, b: &DMatrix<f64>
     );
 }
 
+/// dst −= a b.
+pub(crate) fn gemm_sub(dst: &mut DMatrix<f64>, a: &DMatrix<f64>, b: &DMatrix<f64>) {
+    faer::linalg::matmul::matmul(fmut(dst), faer::Accum::Add, fref(a), fref(b), -1.0, Par::Seq);
+}
+
 /// In-place Cholesky A = L Lᵀ of a symmetric matrix (lower triangle read, L written there, the
 /// strict upper triangle zeroed). Returns the ratio min L_ii / max L_ii, or `None` when A is
 /// not numerically positive definite.

@@ -9,8 +9,7 @@
 //! factorisation costs about a quarter of the full LU. det J = det S, so J is singular exactly
 //! when S is; the identity pivot block needs no pivoting.
 
-use super::dense_lu::{DenseLu, fmut, fref};
-use faer::Par;
+use super::dense_lu::{DenseLu, gemm_sub};
 use nalgebra::{DMatrix, DVector};
 
 /// The factorisation; see the [module documentation](self).
@@ -76,14 +75,7 @@ impl SchurLu {
         if self.v.is_empty() {
             return Some(true);
         }
-        faer::linalg::matmul::matmul(
-            fmut(&mut self.s),
-            faer::Accum::Add,
-            fref(&self.jvp),
-            fref(&self.jpv),
-            -1.0,
-            Par::Seq,
-        );
+        gemm_sub(&mut self.s, &self.jvp, &self.jpv);
         Some(self.lu.factor(&self.s))
     }
 
@@ -121,24 +113,9 @@ impl SchurLu {
     pub(crate) fn solve_mut(&mut self, b: &mut DMatrix<f64>) {
         self.gather(b);
         if !self.v.is_empty() {
-            let (bp, bv) = (&self.bp, &mut self.bv);
-            faer::linalg::matmul::matmul(
-                fmut(bv),
-                faer::Accum::Add,
-                fref(&self.jvp),
-                fref(bp),
-                -1.0,
-                Par::Seq,
-            );
+            gemm_sub(&mut self.bv, &self.jvp, &self.bp);
             self.lu.solve_mut(&mut self.bv);
-            faer::linalg::matmul::matmul(
-                fmut(&mut self.bp),
-                faer::Accum::Add,
-                fref(&self.jpv),
-                fref(&self.bv),
-                -1.0,
-                Par::Seq,
-            );
+            gemm_sub(&mut self.bp, &self.jpv, &self.bv);
         }
         self.scatter(b);
     }

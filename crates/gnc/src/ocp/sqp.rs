@@ -394,7 +394,6 @@ pub struct SqpSolver {
     qr_diag: Vec<f64>,
     // Gram matrix / Cholesky factor of CholeskyQR2 (nf × nf).
     gram: DMatrix<f64>,
-    // H Q (ny + nw) × nf, workspace of `reduce_hessian`.
     // Qᵀ and (HQ)ᵀ (nf × (ny + nw)): rows of Q contiguous for the element-block products.
     qt: DMatrix<f64>,
     hqt: DMatrix<f64>,
@@ -1384,7 +1383,7 @@ impl SqpSolver {
     }
 
     /// H_r = Qᵀ H Q: (HQ)ᵀ by the element blocks, as axpys of contiguous rows of Q (from Qᵀ),
-    /// skipping the blocks' structural zeros; then one matrix product Qᵀ (HQ).
+    /// skipping the blocks' zero entries; then one matrix product Qᵀ (HQ).
     fn reduce_hessian(&mut self) {
         let nf = self.nf;
         let ld = self.qbasis.nrows();

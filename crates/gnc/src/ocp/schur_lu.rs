@@ -5,9 +5,10 @@
 //!
 //! This is the integral-form dynamics Jacobian of a model with kinematic rows: where
 //! ∂f_i/∂x_l = 0 for all i, l ∈ P at every node (q̇ = v: the positions' rates do not depend on
-//! the positions), J_y[P, P] = I exactly. For the 4-state tether half the rows are such, and the
-//! factorisation costs about a quarter of the full LU. det J = det S, so J is singular exactly
-//! when S is; the identity pivot block needs no pivoting.
+//! the positions), J_y[P, P] = I exactly. For the 4-state tether half the rows are such: an LU of
+//! half the size plus one product, about half the flops of the full LU, and the solves shrink
+//! alike. det J = det S, so J is singular exactly when S is; the identity pivot block needs no
+//! pivoting.
 
 use super::dense_lu::{DenseLu, gemm_sub};
 use nalgebra::{DMatrix, DVector};
@@ -23,6 +24,8 @@ pub(crate) struct SchurLu {
     lu: DenseLu,
     bp: DMatrix<f64>,
     bv: DMatrix<f64>,
+    tp: DVector<f64>,
+    tv: DVector<f64>,
 }
 
 impl SchurLu {
@@ -37,6 +40,8 @@ impl SchurLu {
             lu: DenseLu::new(nv),
             bp: DMatrix::zeros(np, 1),
             bv: DMatrix::zeros(nv, 1),
+            tp: DVector::zeros(np),
+            tv: DVector::zeros(nv),
             p,
             v,
         }
@@ -122,19 +127,22 @@ impl SchurLu {
 
     /// b ← J⁻ᵀ b: Sᵀ x_V = b_V − J_PVᵀ b_P, x_P = b_P − J_VPᵀ x_V.
     pub(crate) fn solve_transpose_mut(&mut self, b: &mut DVector<f64>) {
-        let bp = DVector::from_iterator(self.p.len(), self.p.iter().map(|&i| b[i]));
-        let mut bv = DVector::from_iterator(self.v.len(), self.v.iter().map(|&i| b[i]));
-        let mut xp = bp.clone();
+        for (t, &i) in self.tp.iter_mut().zip(&self.p) {
+            *t = b[i];
+        }
+        for (t, &i) in self.tv.iter_mut().zip(&self.v) {
+            *t = b[i];
+        }
         if !self.v.is_empty() {
-            bv.gemv_tr(-1.0, &self.jpv, &bp, 1.0);
-            self.lu.solve_transpose_mut(&mut bv);
-            xp.gemv_tr(-1.0, &self.jvp, &bv, 1.0);
+            self.tv.gemv_tr(-1.0, &self.jpv, &self.tp, 1.0);
+            self.lu.solve_transpose_mut(&mut self.tv);
+            self.tp.gemv_tr(-1.0, &self.jvp, &self.tv, 1.0);
         }
-        for (a, &i) in self.p.iter().enumerate() {
-            b[i] = xp[a];
+        for (&t, &i) in self.tp.iter().zip(&self.p) {
+            b[i] = t;
         }
-        for (a, &i) in self.v.iter().enumerate() {
-            b[i] = bv[a];
+        for (&t, &i) in self.tv.iter().zip(&self.v) {
+            b[i] = t;
         }
     }
 }

@@ -124,6 +124,31 @@ fn warm_started_receding_horizon_resolve() {
 }
 
 #[test]
+fn receding_horizon_sequence_stays_warm() {
+    // The MPC pattern: every 0.5 rad the horizon start moves on, the plant has drifted from the
+    // plan (the bench's perturbation, alternating in sign), and the re-solve starts from the
+    // last solution. Each must converge in a few Newton steps and start at the new state.
+    let p = TransferProblem::retrieval();
+    let mut s = p.solver(lgl(32), SqpSettings::default()).unwrap();
+    let (x, u) = p.guess();
+    let mut prev = s.solve_from(x, u).unwrap();
+    for step in 1..=10 {
+        let tau0 = 0.5 * step as f64;
+        let sign = if step % 2 == 0 { -1.0 } else { 1.0 };
+        let x0 = prev.state_at(tau0) + sign * Vector4::from(WARM_PERTURBATION);
+        s.set_horizon(tau0, p.tauf).unwrap();
+        s.set_initial_state(&x0).unwrap();
+        let sol = s.solve_warm(&prev).unwrap();
+        assert_eq!(sol.status, Status::Converged, "τ0 = {tau0}: {} iterations", sol.iterations);
+        assert!(sol.iterations <= 5, "τ0 = {tau0}: {} iterations", sol.iterations);
+        assert!((sol.x[0] - x0).amax() < 1e-12);
+        assert!(sol.kkt() < 1e-8, "τ0 = {tau0}: KKT {}", sol.kkt());
+        println!("τ0 = {tau0}: J = {:.6e}, {} iterations", sol.cost, sol.iterations);
+        prev = sol;
+    }
+}
+
+#[test]
 fn differential_form_reaches_the_same_optimum() {
     use gnc::ocp::Form;
     // With the default settings (the SQP's equality-row augmentation handles the negative

@@ -1416,4 +1416,39 @@ mod tests {
         tr.solve_jy(&mut b);
         assert!(!tr.schur_on);
     }
+
+    /// ẋ = u.
+    struct Integrator;
+    impl Dynamics<1, 1> for Integrator {
+        fn f<S: Scalar>(&self, _t: S, _x: &SVector<S, 1>, u: &SVector<S, 1>) -> SVector<S, 1> {
+            SVector::<S, 1>::new(u[0])
+        }
+    }
+    struct Effort;
+    impl OcpCost<1, 1> for Effort {
+        fn lagrange<S: Scalar>(&self, _t: S, _x: &SVector<S, 1>, u: &SVector<S, 1>) -> S {
+            u[0] * u[0]
+        }
+    }
+
+    #[test]
+    fn a_state_independent_model_leaves_no_schur_complement() {
+        // ẋ = u: J_y = I, every state is in P and the complement is empty. x 1 → 0 over [0, 1]
+        // with J = ∫u²: u = −1, J = 1.
+        let ocp = Ocp::builder(Integrator, Effort)
+            .horizon(0.0, 1.0)
+            .initial_state(Vector1::new(1.0))
+            .terminal_state(Vector1::new(0.0))
+            .build()
+            .unwrap();
+        let mut s =
+            LglSolver::new(ocp, LglSettings { nodes: 6, form: Form::Integral }, SqpSettings::default())
+                .unwrap();
+        let sol = s.solve_cold().unwrap();
+        assert_eq!(sol.status, Status::Converged);
+        assert!((sol.cost - 1.0).abs() < 1e-10, "J = {}", sol.cost);
+        assert!(sol.u.iter().all(|u| (u[0] + 1.0).abs() < 1e-9));
+        let tr = s.transcription();
+        assert!(tr.schur_on && tr.schur.as_ref().unwrap().p().len() == 6);
+    }
 }

@@ -163,3 +163,38 @@ fn differential_form_reaches_the_same_optimum() {
         assert!((d.cost - i.cost).abs() < 1e-8 * i.cost, "differential {} vs integral {}", d.cost, i.cost);
     }
 }
+
+#[test]
+fn converges_from_poor_guesses() {
+    // Guesses far from the optimum (the default linear interpolation converges in 8
+    // iterations at N = 32): the trust region of the SQP keeps the steps where the
+    // linearisation holds. Without it (measured) only 5 of these 9 converge within 100
+    // iterations. (θ = 1 rad constant along the horizon still does not converge at any N.)
+    let p = TransferProblem::retrieval();
+    type Guess = (&'static str, fn(f64) -> Vector4<f64>, fn(f64) -> Vector1<f64>);
+    let guesses: [Guess; 3] = [
+        ("constant x0, u = 0", |_| Vector4::new(0.0, 0.0, 1.0, 0.0), |_| Vector1::new(0.0)),
+        ("constant xf, u = 1", |_| Vector4::new(0.0, 0.0, 0.1, 0.0), |_| Vector1::new(1.0)),
+        (
+            "swinging θ, u = 3",
+            |t| Vector4::new(0.5 * t.sin(), 0.5 * t.cos(), 1.0 - 0.09 * t, -0.09),
+            |_| Vector1::new(3.0),
+        ),
+    ];
+    for n in [16, 32, 64] {
+        let reference = retrieval(n).cost;
+        for (name, x, u) in guesses {
+            let mut s = p.solver(lgl(n), SqpSettings::default()).unwrap();
+            let sol = s.solve_from(x, u).unwrap();
+            println!("N = {n} {name}: {:?}, {} iterations", sol.status, sol.iterations);
+            assert_eq!(sol.status, Status::Converged, "N = {n} {name}: {} iterations", sol.iterations);
+            assert!((sol.cost - reference).abs() < 1e-8 * reference, "N = {n} {name}: J = {}", sol.cost);
+        }
+    }
+    // From the default guess the region never activates: the same iterates without it.
+    let (x, u) = p.guess();
+    let with = p.solver(lgl(32), SqpSettings::default()).unwrap().solve_from(&x, &u).unwrap();
+    let set = SqpSettings { trust_region: false, ..Default::default() };
+    let without = p.solver(lgl(32), set).unwrap().solve_from(&x, &u).unwrap();
+    assert_eq!((with.iterations, with.cost), (without.iterations, without.cost));
+}

@@ -99,12 +99,21 @@ impl DenseLu {
         if !self.valid {
             return;
         }
-        let (n, k) = (self.n, b.ncols());
-        assert_eq!(b.nrows(), n, "DenseLu::solve_mut: rows");
+        assert_eq!(b.nrows(), self.n, "DenseLu::solve_mut: rows");
+        let k = b.ncols();
+        self.solve_columns(b.as_mut_slice(), k);
+    }
+
+    /// `b` (n × k, column-major) ← A⁻¹ b; does nothing before the first factorisation.
+    pub(crate) fn solve_columns(&mut self, b: &mut [f64], k: usize) {
+        if !self.valid {
+            return;
+        }
+        let n = self.n;
         self.reserve(k);
         let lu = MatRef::from_column_major_slice(&self.lu, n, n);
         let perm = PermRef::new_checked(&self.perm, &self.perm_inv, n);
-        let rhs = MatMut::from_column_major_slice_mut(b.as_mut_slice(), n, k);
+        let rhs = MatMut::from_column_major_slice_mut(b, n, k);
         solve::solve_in_place(lu, lu, perm, rhs, Par::Seq, MemStack::new(&mut self.buf));
     }
 

@@ -10,7 +10,7 @@
 //! alike. det J = det S, so J is singular exactly when S is; the identity pivot block needs no
 //! pivoting.
 
-use super::dense_lu::{DenseLu, gemm_sub};
+use super::dense_lu::{DenseLu, fref, gemm_sub};
 use nalgebra::{DMatrix, DVector};
 
 /// The factorisation; see the [module documentation](self).
@@ -22,8 +22,10 @@ pub(crate) struct SchurLu {
     jvp: DMatrix<f64>,
     s: DMatrix<f64>,
     lu: DenseLu,
-    bp: DMatrix<f64>,
-    bv: DMatrix<f64>,
+    // Right-hand-side workspaces, column-major, grown to the most columns seen (the SQP
+    // alternates between many columns and one: no reallocation per solve).
+    bp: Vec<f64>,
+    bv: Vec<f64>,
     tp: DVector<f64>,
     tv: DVector<f64>,
 }
@@ -38,8 +40,8 @@ impl SchurLu {
             jvp: DMatrix::zeros(nv, np),
             s: DMatrix::zeros(nv, nv),
             lu: DenseLu::new(nv),
-            bp: DMatrix::zeros(np, 1),
-            bv: DMatrix::zeros(nv, 1),
+            bp: Vec::new(),
+            bv: Vec::new(),
             tp: DVector::zeros(np),
             tv: DVector::zeros(nv),
             p,
@@ -84,45 +86,46 @@ impl SchurLu {
         Some(self.lu.factor(&self.s))
     }
 
-    fn gather(&mut self, b: &DMatrix<f64>) {
-        let k = b.ncols();
-        if self.bp.ncols() != k {
-            self.bp = DMatrix::zeros(self.p.len(), k);
-            self.bv = DMatrix::zeros(self.v.len(), k);
-        }
-        for c in 0..k {
-            let col = b.column(c);
-            for (a, &i) in self.p.iter().enumerate() {
-                self.bp[(a, c)] = col[i];
-            }
-            for (a, &i) in self.v.iter().enumerate() {
-                self.bv[(a, c)] = col[i];
-            }
-        }
-    }
-
-    fn scatter(&self, b: &mut DMatrix<f64>) {
-        for c in 0..b.ncols() {
-            let mut col = b.column_mut(c);
-            for (a, &i) in self.p.iter().enumerate() {
-                col[i] = self.bp[(a, c)];
-            }
-            for (a, &i) in self.v.iter().enumerate() {
-                col[i] = self.bv[(a, c)];
-            }
-        }
-    }
-
     /// b ← J⁻¹ b (after a successful [`factor`](Self::factor)): x_V = S⁻¹(b_V − J_VP b_P),
     /// x_P = b_P − J_PV x_V.
     pub(crate) fn solve_mut(&mut self, b: &mut DMatrix<f64>) {
-        self.gather(b);
-        if !self.v.is_empty() {
-            gemm_sub(&mut self.bv, &self.jvp, &self.bp);
-            self.lu.solve_mut(&mut self.bv);
-            gemm_sub(&mut self.bp, &self.jpv, &self.bv);
+        let (np, nv, k) = (self.p.len(), self.v.len(), b.ncols());
+        if self.bp.len() < np * k {
+            self.bp.resize(np * k, 0.0);
         }
-        self.scatter(b);
+        if self.bv.len() < nv * k {
+            self.bv.resize(nv * k, 0.0);
+        }
+        let (bp, bv) = (&mut self.bp[..np * k], &mut self.bv[..nv * k]);
+        for c in 0..k {
+            let col = b.column(c);
+            for (d, &i) in bp[c * np..(c + 1) * np].iter_mut().zip(&self.p) {
+                *d = col[i];
+            }
+            for (d, &i) in bv[c * nv..(c + 1) * nv].iter_mut().zip(&self.v) {
+                *d = col[i];
+            }
+        }
+        if nv > 0 {
+            // dst (r × k) −= a src (rs × k).
+            let sub = |dst: &mut [f64], r, a: &DMatrix<f64>, src: &[f64], rs| {
+                let dst = faer::MatMut::from_column_major_slice_mut(dst, r, k);
+                let src = faer::MatRef::from_column_major_slice(src, rs, k);
+                faer::linalg::matmul::matmul(dst, faer::Accum::Add, fref(a), src, -1.0, faer::Par::Seq);
+            };
+            sub(bv, nv, &self.jvp, bp, np);
+            self.lu.solve_columns(bv, k);
+            sub(bp, np, &self.jpv, bv, nv);
+        }
+        for c in 0..k {
+            let mut col = b.column_mut(c);
+            for (&d, &i) in bp[c * np..(c + 1) * np].iter().zip(&self.p) {
+                col[i] = d;
+            }
+            for (&d, &i) in bv[c * nv..(c + 1) * nv].iter().zip(&self.v) {
+                col[i] = d;
+            }
+        }
     }
 
     /// b ← J⁻ᵀ b: Sᵀ x_V = b_V − J_PVᵀ b_P, x_P = b_P − J_VPᵀ x_V.

@@ -25,7 +25,11 @@ pub struct BenchmarkCase {
 impl BenchmarkCase {
     /// The reset options that start this case.
     pub fn reset_options(&self) -> ResetOptions {
-        ResetOptions { initial: Some(self.initial), disturbances: Some(self.disturbances.clone()) }
+        ResetOptions {
+            initial: Some(self.initial),
+            disturbances: Some(self.disturbances.clone()),
+            recorded: None,
+        }
     }
 }
 

@@ -44,6 +44,7 @@ pub mod model;
 pub mod params;
 pub mod replay;
 pub mod scenario;
+pub mod validate;
 pub mod verdict;
 pub mod world;
 

@@ -23,6 +23,7 @@
 //! [`linearize_physics_fd`] (the thesis's way: central differences through the physics, stepping
 //! copies of the world once per perturbation).
 
+use crate::world::actuators::{main_command_for, side_command_for};
 use crate::world::{Actuation, RocketWorld, VehicleState};
 use gnc::dynamics::{Dynamics, Linearization, linearize};
 use gnc::scalar::{Scalar, cst};
@@ -178,9 +179,10 @@ pub fn physics_rates(world: &RocketWorld, x: &SVector<f64, 6>, u: &SVector<f64, 
     let s0 = VehicleState::from_array([x[0], x[1], x[2], x[3], x[4], x[5]]);
     w.set_vehicle_state(&s0, u[2]);
     let act = Actuation {
-        main_throttle: if vp.main_thrust_n > 0.0 { u[0] / vp.main_thrust_n } else { 0.0 },
-        side_throttle: if vp.side_thrust_n > 0.0 { u[1] / vp.side_thrust_n } else { 0.0 },
-        gimbal_target_rad: u[2],
+        main: main_command_for(w.preset(), &vp, u[0]),
+        side: side_command_for(&vp, u[1]),
+        // φ deflects the thrust towards body +x: the nozzle turns by −φ.
+        nozzle_rad: -u[2],
         ..Actuation::off()
     };
     let a = w.vehicle_state();

@@ -5,11 +5,12 @@
 //! ```
 //! use gnc_rocket::replay::{Episode, to_html};
 //! use gnc_rocket::world::{Actuation, RocketWorld};
-//! use gnc_rocket::params::{VehicleParams, WorldParams};
-//! let mut w = RocketWorld::new(&WorldParams::default(), &VehicleParams::default(), 16.5, 20.0).unwrap();
+//! use gnc_rocket::params::{Preset, VehicleParams, WorldParams};
+//! let mut w =
+//!     RocketWorld::new(&WorldParams::default(), &VehicleParams::default(), Preset::Thesis, 16.5, 20.0).unwrap();
 //! let mut ep = Episode::new(&w);
 //! for _ in 0..10 {
-//!     w.step(&Actuation { main_throttle: 0.5, ..Actuation::off() });
+//!     w.step(&Actuation { main: 0.5, ..Actuation::off() });
 //!     ep.record(&w);
 //! }
 //! let json = ep.to_json();
@@ -21,8 +22,8 @@
 use crate::world::{Contacts, Pose2d, RocketWorld};
 use serde::{Deserialize, Serialize};
 
-/// Format version written by this crate.
-pub const FORMAT_VERSION: u32 = 1;
+/// Format version written by this crate (2: the nozzle pose is its base, the original's origin).
+pub const FORMAT_VERSION: u32 = 2;
 
 /// Geometry needed to draw the scene, m.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -321,18 +322,19 @@ const HTML_TEMPLATE: &str = r##"<!DOCTYPE html>
         ctx.beginPath(); ctx.moveTo(s * pad, 1.2); ctx.lineTo(s * pad + 0.6, 1.0); ctx.lineTo(s * pad, 0.8); ctx.fill();
       }
     });
-    // Main plume from the nozzle exit, length proportional to thrust (3 m at full thrust).
+    // Main plume from the nozzle's base (its origin), length proportional to thrust (3 m at
+    // full thrust).
     const plume = 3.0 * f.main_n / g.main_full_n;
     withPose(f.nozzle, function () {
       if (plume > 0) {
         ctx.fillStyle = "rgba(255,140,0,0.85)";
         ctx.beginPath();
-        ctx.moveTo(-g.nozzle_m[0] / 2, -g.nozzle_m[1] / 2);
-        ctx.lineTo(g.nozzle_m[0] / 2, -g.nozzle_m[1] / 2);
-        ctx.lineTo(0, -g.nozzle_m[1] / 2 - plume);
+        ctx.moveTo(-g.nozzle_m[0] / 2, 0);
+        ctx.lineTo(g.nozzle_m[0] / 2, 0);
+        ctx.lineTo(0, -plume);
         ctx.fill();
       }
-      rect(-g.nozzle_m[0] / 2, -g.nozzle_m[1] / 2, g.nozzle_m[0], g.nozzle_m[1], "#333");
+      rect(-g.nozzle_m[0] / 2, 0, g.nozzle_m[0], g.nozzle_m[1], "#333");
     });
     for (let k = 0; k < 2; k++) {
       const c = k === 0 ? f.contacts.left_leg : f.contacts.right_leg;
@@ -392,19 +394,16 @@ const HTML_TEMPLATE: &str = r##"<!DOCTYPE html>
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::params::{VehicleParams, WorldParams};
+    use crate::params::{Preset, VehicleParams, WorldParams};
     use crate::world::Actuation;
 
     fn episode() -> Episode {
-        let mut w = RocketWorld::new(&WorldParams::default(), &VehicleParams::default(), 16.5, 20.0).unwrap();
+        let mut w =
+            RocketWorld::new(&WorldParams::default(), &VehicleParams::default(), Preset::Thesis, 16.5, 20.0)
+                .unwrap();
         let mut e = Episode::new(&w);
         for k in 0..30 {
-            w.step(&Actuation {
-                main_throttle: 0.7,
-                side_throttle: 0.3,
-                gimbal_target_rad: 0.01 * k as f64,
-                ..Actuation::off()
-            });
+            w.step(&Actuation { main: 0.7, side: 0.8, nozzle_rad: 0.005 * k as f64, ..Actuation::off() });
             e.record(&w);
         }
         e

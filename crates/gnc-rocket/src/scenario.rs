@@ -14,7 +14,9 @@
 
 use crate::env::{Env, EnvConfig, InitialState, ResetOptions, RocketEnv, TimeLimit};
 use crate::model::DesignModel;
+use crate::params::{Preset, VehicleParams};
 use crate::replay::{Episode, to_html};
+use crate::world::actuators::main_command_for;
 use gnc::config::{InvalidField, check};
 use gnc::sim::output::{OutputSet, RunSummary, TimeSeries};
 use serde::Deserialize;
@@ -114,7 +116,7 @@ impl FreefallScenario {
     pub fn run(&self, name: &str, seed: u64) -> Result<(RunSummary, OutputSet), BoxError> {
         self.validate()?;
         let mut env = TimeLimit::new(RocketEnv::new(self.env.clone())?, self.max_steps);
-        let opts = ResetOptions { initial: Some(self.initial), disturbances: None };
+        let opts = ResetOptions { initial: Some(self.initial), ..ResetOptions::default() };
         let (_, info0) = env.reset(Some(seed), Some(&opts))?;
         let mut log = TimeSeries::new(COLUMNS);
         log.reserve(self.max_steps as usize + 1);
@@ -133,8 +135,11 @@ impl FreefallScenario {
             let c = s.info.contacts;
             contact |= c.left_leg || c.right_leg || c.body || c.sea;
             if !contact {
-                let t = s.info.time_s;
-                max_dev = max_dev.max((s.info.state[1] - (z0 + v0 * t - 0.5 * g * t * t)).abs());
+                // The centre of mass falls freely whatever the joints do; one semi-implicit Euler
+                // step per 1/60 s (as Box2D and the original): z₀ + n dt v₀ − g dt² n(n+1)/2.
+                let (n, dt) = (s.info.steps as f64, self.env.world.dt_s);
+                let z = z0 + n * dt * v0 - g * dt * dt * n * (n + 1.0) / 2.0;
+                max_dev = max_dev.max((s.info.state[1] - z).abs());
                 free_steps += 1;
             }
             last = s.info;
@@ -236,21 +241,17 @@ impl HoverScenario {
         self.env.validate().map_err(|e| e.within("env"))
     }
 
-    /// The feedback law: normalised action [main, side, gimbal] for a state relative to the
-    /// target and the design model of the moment.
-    pub fn control(
-        &self,
-        rel: &[f64; 6],
-        d: &DesignModel,
-        main_full_n: f64,
-        gimbal_limit_rad: f64,
-    ) -> [f64; 3] {
+    /// The feedback law: action [main, side, nozzle rad] for a state relative to the target and
+    /// the design model of the moment, through the preset's actuator laws.
+    pub fn control(&self, rel: &[f64; 6], d: &DesignModel, vp: &VehicleParams, preset: Preset) -> [f64; 3] {
+        let (main_full_n, gimbal_limit_rad) = (vp.main_thrust_n, vp.gimbal_limit_rad);
         let (wz, wt) = (self.altitude_bandwidth_rad_s, self.attitude_bandwidth_rad_s);
         let az = wz * wz * (self.altitude_m - rel[1]) - 2.0 * wz * rel[3];
         let fe = (d.mass_kg * (d.gravity_m_s2 + az) / rel[4].cos().max(0.5)).clamp(0.0, main_full_n);
         let alpha = -wt * wt * rel[4] - 2.0 * wt * rel[5];
         let phi = if fe > 1.0 { d.inertia_kgm2 * alpha / (fe * d.l1_m) } else { 0.0 };
-        [fe / main_full_n, 0.0, (phi / gimbal_limit_rad).clamp(-1.0, 1.0)]
+        // φ deflects the thrust towards body +x: the nozzle turns by −φ.
+        [main_command_for(preset, vp, fe), 0.0, (-phi).clamp(-gimbal_limit_rad, gimbal_limit_rad)]
     }
 
     /// Run it; nothing is written to disk.
@@ -261,22 +262,21 @@ impl HoverScenario {
         self.validate()?;
         let steps = (self.duration_s / self.env.world.dt_s).round() as u64;
         let mut env = TimeLimit::new(RocketEnv::new(self.env.clone())?, steps);
-        let opts = ResetOptions { initial: Some(self.initial), disturbances: None };
+        let opts = ResetOptions { initial: Some(self.initial), ..ResetOptions::default() };
         let (_, info0) = env.reset(Some(seed), Some(&opts))?;
         let mut log = TimeSeries::new(COLUMNS);
         log.reserve(steps as usize + 1);
         log_row(&mut log, &info0, 0.0);
         let mut ep = Episode::new(env.inner.world());
-        let (full, lim) = (self.env.vehicle.main_thrust_n, self.env.vehicle.gimbal_limit_rad);
         let mut rel = info0.state;
         let mut last;
         let (mut sq, mut n_sq, mut thrust_ratio_sum) = (0.0, 0u64, 0.0);
         loop {
             let d = DesignModel::from_world(env.inner.world());
-            let a = self.control(&rel, &d, full, lim);
+            let a = self.control(&rel, &d, &self.env.vehicle, self.env.preset);
             let s = env.step(&a)?;
             ep.record(env.inner.world());
-            log_row(&mut log, &s.info, a[2] * lim);
+            log_row(&mut log, &s.info, a[2]);
             rel = s.info.state;
             // Settled part: the second half of the run.
             if s.info.time_s >= 0.5 * self.duration_s {
@@ -361,6 +361,8 @@ mod tests {
         assert!(m["final_tilt_rad"].abs() < 0.01, "{m:?}");
         // Settled hover: thrust = weight / cos θ ≈ weight.
         assert!((m["mean_thrust_over_weight_settled"] - 1.0).abs() < 0.01, "{m:?}");
-        assert!(m["fuel_used_kg"] > 3.0);
+        // The original's burn: 0.015 kg per step per engine level, hover at level ≈ 300/864.8,
+        // 480 steps: about 2.5 kg.
+        assert!(m["fuel_used_kg"] > 2.2 && m["fuel_used_kg"] < 3.0, "{m:?}");
     }
 }

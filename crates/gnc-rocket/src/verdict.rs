@@ -1,33 +1,43 @@
 //! Landing verdicts, the thesis final-state cost and the learning reward (spec §2).
 //!
-//! With W the world width, H its height and the state relative to the landing target (the deck
-//! centre), the thesis's normalised state is
-//! s_n = (x/(W/2), z/(W/2) − 0.03, ẋ·(W/2)/60, ż·(H/2)/60, θ, 20·θ̇/60, left, right).
+//! With W the world width, H its height, (x, z) the body origin relative to the landing target
+//! (the deck centre on the deck surface) and (ẋ, ż, θ, θ̇) the body's own velocity, angle and rate,
+//! the thesis's normalised state is (the original's `state`)
+//! s = (x/(W/2), (z − 0.01)/(W/2) − 0.03, ẋ·(W/2)/60, ż·(H/2)/60, θ, 20·θ̇/60, c₊, c₋)
+//! with c₊ the contact of the +x leg (the original's `legs[0]`) and c₋ the −x leg's.
 //!
 //! * Thesis verdict: both legs in contact at the end = landed, one = partial, none = failed.
 //! * Strict verdict: landed iff both legs are on the landing pad, the vehicle came to rest,
 //!   |θ| ≤ 10°, and at first contact |ż| ≤ 2 m/s and |ẋ| ≤ 1 m/s; nothing but the legs touched.
-//! * Final-state cost: Σ wᵢ |s_n,i − s*_i| + fuel used / initial fuel, weights x 10, z 1, ẋ 5,
-//!   ż 10, θ 4, θ̇ 10, each contact 1 (the desired final state s* has both contacts = 1 and every
-//!   other component 0).
+//! * Final-state cost (the original's `compute_cost`, sign flipped): Σ wᵢ |sᵢ| + fuel used in
+//!   kg, weights x 10, z 1, ẋ 5, ż 10, θ 4, θ̇ 10, each contact 1 (the contacts count against the
+//!   target 0, as the original's do).
 //! * Shaping: −200‖(x_n, z_n)‖ − 100‖(ẋ_n, ż_n)‖ − 1000|θ| − 30|θ̇_n| + 20(left + right)
 //!   − (1 if ż > 0); reward = (Δshaping − 0.3·main − 0.3·|side|)/10, replaced by −10 on a
 //!   failure and +10 on coming to rest.
 
 use serde::{Deserialize, Serialize};
 
-/// The thesis's normalised 8-vector (see the module docs).
-pub fn thesis_observation(rel: &[f64; 6], left: bool, right: bool, width_m: f64, height_m: f64) -> [f64; 8] {
+/// The thesis's normalised 8-vector (see the module docs) from the body origin's position
+/// relative to the target and the body's velocity, angle and rate `rel`, and the contacts of the
+/// +x and −x legs.
+pub fn thesis_observation(
+    rel: &[f64; 6],
+    plus_x: bool,
+    minus_x: bool,
+    width_m: f64,
+    height_m: f64,
+) -> [f64; 8] {
     let hw = width_m / 2.0;
     [
         rel[0] / hw,
-        rel[1] / hw - 0.03,
+        (rel[1] - 0.01) / hw - 0.03,
         rel[2] * hw / 60.0,
         rel[3] * (height_m / 2.0) / 60.0,
         rel[4],
         20.0 * rel[5] / 60.0,
-        f64::from(u8::from(left)),
-        f64::from(u8::from(right)),
+        f64::from(u8::from(plus_x)),
+        f64::from(u8::from(minus_x)),
     ]
 }
 
@@ -141,12 +151,11 @@ pub fn strict_verdict(i: &StrictInput, lim: &StrictLimits) -> StrictVerdict {
     fail.map_or(StrictVerdict::Landed, StrictVerdict::NotLanded)
 }
 
-/// The thesis's final-state cost of a normalised final state and the fraction of fuel used
-/// (lower is better; 0 = at the target, at rest, on both legs, no fuel used).
-pub fn final_state_cost(s_n: &[f64; 8], fuel_used_fraction: f64) -> f64 {
+/// The thesis's final-state cost of a normalised final state and the fuel used in kg (lower is
+/// better; a landing on both legs costs at least 2).
+pub fn final_state_cost(s_n: &[f64; 8], fuel_used_kg: f64) -> f64 {
     const W: [f64; 8] = [10.0, 1.0, 5.0, 10.0, 4.0, 10.0, 1.0, 1.0];
-    let target = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0];
-    (0..8).map(|i| W[i] * (s_n[i] - target[i]).abs()).sum::<f64>() + fuel_used_fraction
+    (0..8).map(|i| W[i] * s_n[i].abs()).sum::<f64>() + fuel_used_kg
 }
 
 /// The thesis's shaping potential of a normalised state; `vz_up` = the vehicle is rising.
@@ -229,14 +238,14 @@ mod tests {
     }
 
     #[test]
-    fn cost_is_zero_at_target_and_weighted() {
+    fn cost_is_weighted_and_counts_contacts_and_fuel_kg() {
         let at = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0];
-        assert_eq!(final_state_cost(&at, 0.0), 0.0);
+        assert_eq!(final_state_cost(&at, 0.0), 2.0);
         let mut s = at;
         s[0] = -0.1;
         s[3] = 0.2;
         s[7] = 0.0;
-        assert!((final_state_cost(&s, 0.25) - (1.0 + 2.0 + 1.0 + 0.25)).abs() < 1e-12);
+        assert!((final_state_cost(&s, 2.5) - (1.0 + 2.0 + 1.0 + 2.5)).abs() < 1e-12);
     }
 
     #[test]

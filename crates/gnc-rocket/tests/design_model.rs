@@ -5,12 +5,15 @@ use gnc_rocket::model::{
     DesignModel, FdSteps, SmallAngleModel, linearize_ad, linearize_physics_fd, linearize_small_angle,
     physics_rates,
 };
-use gnc_rocket::params::{VehicleParams, WorldParams};
+use gnc_rocket::params::{Preset, VehicleParams, WorldParams};
 use gnc_rocket::world::RocketWorld;
 use nalgebra::SVector;
 
+/// The physical preset: its continuous throttle and servo gimbal give every thrust and gimbal
+/// angle of the grid (the thesis preset's engine cannot give less than 259 N).
 fn world() -> RocketWorld {
-    RocketWorld::new(&WorldParams::default(), &VehicleParams::default(), 16.5, 15.0).unwrap()
+    RocketWorld::new(&WorldParams::default(), &VehicleParams::default(), Preset::Physical, 16.5, 15.0)
+        .unwrap()
 }
 
 #[test]
@@ -20,12 +23,13 @@ fn parameters_are_read_from_the_rapier_bodies() {
     let m = w.vehicle_mass();
     assert_eq!(d.mass_kg, m.mass_kg);
     assert_eq!(d.inertia_kgm2, m.inertia_kgm2);
-    assert!((d.mass_kg - 30.59).abs() < 0.02);
+    // The original's 30.58 kg: body 25.22, legs 2 × 1.89, nozzle 1.58.
+    assert!((d.mass_kg - 30.582).abs() < 1e-3);
     // Centre of mass above the pivot, below the side thrusters at 7.4 m.
     assert!((d.l1_m + d.l2_m - 7.4).abs() < 1e-12);
     assert!(d.l1_m > 2.5 && d.l1_m < 3.8, "{}", d.l1_m);
     // J of a 30.6 kg assembly ~7.6 m long: between the body's own ml²/12 and twice it.
-    let body_j = 25.24 * (7.567f64.powi(2) + 0.667f64.powi(2)) / 12.0;
+    let body_j = 25.222 * (7.567f64.powi(2) + 0.667f64.powi(2)) / 12.0;
     assert!(d.inertia_kgm2 > body_j && d.inertia_kgm2 < 2.0 * body_j, "{}", d.inertia_kgm2);
 }
 

@@ -6,11 +6,11 @@ use gnc_rocket::env::{
     BargeMotion, Disturbances, EndReason, Env, EnvConfig, EnvError, ForcePulse, Gusts, InitialState,
     ObservationMode, ResetOptions, RocketEnv, TimeLimit, check_determinism,
 };
+use gnc_rocket::params::Preset;
 
 fn noisy_config() -> EnvConfig {
     EnvConfig {
         thrust_noise: 0.5,
-        min_throttle: 0.5,
         disturbances: Disturbances {
             gusts: Some(Gusts { sigma_n: 8.0, time_constant_s: 0.5 }),
             barge: BargeMotion::Random { surge_m: 0.5, heave_m: 0.2, roll_m: 0.3, period_s: 6.0 },
@@ -22,7 +22,7 @@ fn noisy_config() -> EnvConfig {
 }
 
 fn policy(k: usize) -> [f64; 3] {
-    [0.55 + 0.3 * ((k as f64) * 0.05).sin(), 0.4 * ((k as f64) * 0.11).cos(), 0.6 * ((k as f64) * 0.07).sin()]
+    [0.55 + 0.3 * ((k as f64) * 0.05).sin(), 0.8 * ((k as f64) * 0.11).cos(), 0.2 * ((k as f64) * 0.07).sin()]
 }
 
 fn trajectory(seed: u64) -> Vec<Vec<u64>> {
@@ -74,6 +74,7 @@ fn bad_actions_are_errors_and_never_reach_the_physics() {
 
 #[test]
 fn out_of_range_actions_are_clipped_as_documented() {
+    let lim = 15f64.to_radians();
     let run = |a: [f64; 3]| {
         let mut env = RocketEnv::new(EnvConfig::default()).unwrap();
         env.reset(Some(3), None).unwrap();
@@ -84,21 +85,30 @@ fn out_of_range_actions_are_clipped_as_documented() {
         last.unwrap()
     };
     let clipped = run([2.5, -3.0, 7.0]);
-    let edge = run([1.0, -1.0, 1.0]);
+    let edge = run([1.0, -1.0, lim]);
     assert!(clipped.info.clipped && !edge.info.clipped);
     assert_eq!(clipped.obs, edge.obs);
     let neg = run([-1.0, 0.0, 0.0]);
     assert_eq!(neg.info.thrust.main_n, 0.0);
-    assert_eq!(edge.info.thrust.main_n, 519.0);
-    assert_eq!(edge.info.thrust.side_n, -43.0);
+    // The original's full thrust and side force: 0.6·864.762 N and 43.238 N.
+    assert!((edge.info.thrust.main_n - 518.857).abs() < 1e-3);
+    assert!((edge.info.thrust.side_n + 43.238).abs() < 1e-3);
 }
 
 #[test]
-fn min_throttle_maps_commands_into_the_firing_range() {
-    let mut env = RocketEnv::new(EnvConfig { min_throttle: 0.5, ..EnvConfig::default() }).unwrap();
-    env.reset(Some(3), None).unwrap();
-    assert_eq!(env.step(&[0.0, 0.0, 0.0]).unwrap().info.thrust.main_n, 0.0);
-    assert!((env.step(&[0.2, 0.0, 0.0]).unwrap().info.thrust.main_n - 0.6 * 519.0).abs() < 1e-9);
+fn thesis_engine_levels_and_physical_throttle_through_the_env() {
+    let first = |preset, a: [f64; 3]| {
+        let mut env = RocketEnv::new(EnvConfig { preset, ..EnvConfig::default() }).unwrap();
+        env.reset(Some(3), None).unwrap();
+        env.step(&a).unwrap().info.thrust
+    };
+    // Thesis: the level jumps to 0.3 just above 0 and the side thrusters are dead below 0.5.
+    let t = first(Preset::Thesis, [0.01, 0.4, 0.0]);
+    assert!((t.main_level - 0.303).abs() < 1e-12 && (t.main_n - 864.762 * 0.303).abs() < 1e-2);
+    assert_eq!(t.side_n, 0.0);
+    assert!((t.fuel_burnt_kg - 0.009 * 0.303 / 0.6).abs() < 1e-12);
+    let p = first(Preset::Physical, [0.01, 0.4, 0.0]);
+    assert!((p.main_n - 0.01 * 518.857).abs() < 1e-2 && (p.side_n - 0.4 * 43.238).abs() < 1e-2);
 }
 
 #[test]
@@ -106,13 +116,19 @@ fn thesis_observation_and_free_fall_crash() {
     let cfg = EnvConfig { observation: ObservationMode::Thesis, ..EnvConfig::default() };
     let mut env = RocketEnv::new(cfg).unwrap();
     let (o, info) = env.reset(Some(0), None).unwrap();
-    assert_eq!(o.as_slice().len(), 8);
-    // Case 1: centre of mass at (W/2, H): x_n = 0, z_n = (26 − 5.2)/16.5 − 0.03.
-    assert!(o.as_slice()[0].abs() < 1e-6);
-    assert!((o.as_slice()[1] - ((26.0 - 5.2) / 16.5 - 0.03)).abs() < 1e-6);
-    assert!((o.as_slice()[3] - (-15.0 * 13.0 / 60.0)).abs() < 1e-9);
+    let o = o.as_slice().to_vec();
+    assert_eq!(o.len(), 8);
+    // Case 1: body origin created at (W/2, H); two steps of the reset protocol later it is a
+    // fraction of a metre lower, and the body's −15 m/s is shared with legs and nozzle.
+    let b = env.world().bodies_state().body;
+    assert!(o[0].abs() < 1e-4);
+    assert!((o[1] - ((b.z - 5.2 - 0.01) / 16.5 - 0.03)).abs() < 1e-12);
+    assert!(b.z < 26.0 && b.z > 25.7, "{}", b.z);
+    assert!((o[3] - b.vz * 13.0 / 60.0).abs() < 1e-12);
+    assert!((b.vz + 13.3).abs() < 0.1, "{}", b.vz);
     assert_eq!(info.end, None);
-    // Engines off: the vehicle falls onto the deck and the episode ends with a hard touchdown.
+    // Engines off: the vehicle falls onto the deck at over 15 m/s, the legs fold and the body
+    // origin goes below the deck level (the original's t01_a).
     let mut last = None;
     for _ in 0..MAX_STEPS {
         let s = env.step(&[0.0, 0.0, 0.0]).unwrap();
@@ -127,7 +143,7 @@ fn thesis_observation_and_free_fall_crash() {
     let td = s.info.touchdown.expect("legs touched first");
     assert!(td.vz_m_s < -15.0, "{td:?}");
     assert_eq!(s.reward, -10.0);
-    assert!(matches!(s.info.end, Some(EndReason::BodyContact)), "{:?}", s.info.end);
+    assert_eq!(s.info.end, Some(EndReason::Below));
     assert!(matches!(s.info.strict_verdict, gnc_rocket::verdict::StrictVerdict::NotLanded(_)));
     assert_eq!(env.step(&[0.0, 0.0, 0.0]).unwrap_err(), EnvError::EpisodeOver);
 }
@@ -140,8 +156,10 @@ fn pulse_disturbance_hits_at_its_time() {
             pulses: vec![ForcePulse { time_s: 1.0, force_n: [f, 0.0], steps: 1 }],
             ..Disturbances::default()
         }),
+        ..ResetOptions::default()
     };
-    let mut env = RocketEnv::new(EnvConfig::default()).unwrap();
+    // Physical preset: the pulse acts at the vehicle's centre of mass (no spin).
+    let mut env = RocketEnv::new(EnvConfig { preset: Preset::Physical, ..EnvConfig::default() }).unwrap();
     let (_, i0) = env.reset(Some(0), Some(&opts(2000.0))).unwrap();
     let mut vx = vec![];
     let mut mass = vec![];
@@ -159,6 +177,15 @@ fn pulse_disturbance_hits_at_its_time() {
     // One step only: afterwards ẋ drifts only through the small attitude change the jolt
     // gave the hinged legs (no second pulse).
     assert!((vx[69] - vx[60]).abs() < 0.05 * dv, "{:?}", &vx[58..]);
+    // Thesis preset: the original's pulse acts at the body's own centre of mass, 0.64 m above
+    // the vehicle's, and also spins it: Δω ≈ F·0.64 m·dt / J.
+    let mut env = RocketEnv::new(EnvConfig::default()).unwrap();
+    env.reset(Some(0), Some(&opts(2000.0))).unwrap();
+    let mut om = vec![];
+    for _ in 0..62 {
+        om.push(env.step(&[0.6, 0.0, 0.0]).unwrap().info.state[5]);
+    }
+    assert!(om[59].abs() < 0.01 && om[60] < -0.05 && om[61] < -0.05, "{:?}", &om[58..]);
 }
 
 #[test]
@@ -218,14 +245,17 @@ fn invalid_configuration_and_options_are_errors() {
 
 #[test]
 fn every_benchmark_case_starts_where_the_spec_says() {
-    let mut env = RocketEnv::new(EnvConfig::default()).unwrap();
-    let w = EnvConfig::default().world;
+    // Physical preset: the whole vehicle starts at the requested state, body origin at (x·W, z·H).
+    let cfg = EnvConfig { preset: Preset::Physical, ..EnvConfig::default() };
+    let mut env = RocketEnv::new(cfg.clone()).unwrap();
+    let w = cfg.world;
     for c in benchmark_cases() {
         let (_, i) = env.reset(Some(0), Some(&c.reset_options())).unwrap();
         let f = c.initial.to_fractions();
+        let b = env.world().bodies_state().body;
         // rapier stores poses in f32: a few ulps at 26 m are ~1e-5 m.
-        assert!((i.state[0] - (f[0] * w.width_m - w.deck_centre_x_m())).abs() < 1e-4, "case {}", c.id);
-        assert!((i.state[1] - (f[1] * w.height_m - w.deck_height_m)).abs() < 1e-4, "case {}", c.id);
+        assert!((b.x - f[0] * w.width_m).abs() < 1e-4, "case {}", c.id);
+        assert!((b.z - f[1] * w.height_m).abs() < 1e-4, "case {}", c.id);
         for k in 2..6 {
             assert!((i.state[k] - f[k]).abs() < 1e-5, "case {} component {k}: {}", c.id, i.state[k]);
         }
@@ -233,5 +263,14 @@ fn every_benchmark_case_starts_where_the_spec_says() {
         let s = env.step(&[0.0, 0.0, 0.0]).unwrap();
         let expect = if (19..=21).contains(&c.id) { [12.0, 0.0] } else { [0.0, 0.0] };
         assert_eq!(s.info.disturbance_n, expect, "case {}", c.id);
+    }
+    // Thesis preset: the original's protocol shares the body's momentum with the legs and the
+    // nozzle (30.58 kg in all, 25.22 kg moving): ż = −15 reads about −13.3 m/s at step 0.
+    let mut env = RocketEnv::new(EnvConfig::default()).unwrap();
+    for c in benchmark_cases() {
+        env.reset(Some(0), Some(&c.reset_options())).unwrap();
+        let b = env.world().bodies_state().body;
+        let want = if c.initial.vz_m_s == -15.0 { -13.3 } else { -16.85 };
+        assert!((b.vz - want).abs() < 0.15, "case {}: {}", c.id, b.vz);
     }
 }

@@ -7,17 +7,16 @@ use gnc_rocket::env::{
 use gnc_rocket::model::DesignModel;
 use gnc_rocket::verdict::{StrictFailure, StrictVerdict, ThesisVerdict};
 use gnc_rocket::world::BargeState;
+use gnc_rocket::world::actuators::main_command_for;
 
 /// Descend at `sink` m/s (PD on the sink rate around the design model's equilibrium thrust,
 /// attitude hold through the gimbal, lateral position through the side thrusters).
 fn descend(env: &mut RocketEnv, x0: f64, sink: f64) -> gnc_rocket::Step<gnc_rocket::Obs, gnc_rocket::Info> {
     let opts = ResetOptions {
         initial: Some(InitialState::from_fractions([x0, 0.45, 0.0, -sink, 0.0, 0.0])),
-        disturbances: None,
+        ..ResetOptions::default()
     };
     let (_, mut info) = env.reset(Some(0), Some(&opts)).unwrap();
-    let full = env.config().vehicle.main_thrust_n;
-    let lim = env.config().vehicle.gimbal_limit_rad;
     for _ in 0..2000 {
         let d = DesignModel::from_world(env.world());
         let s = info.state;
@@ -25,7 +24,9 @@ fn descend(env: &mut RocketEnv, x0: f64, sink: f64) -> gnc_rocket::Step<gnc_rock
         let alpha = -16.0 * s[4] - 8.0 * s[5];
         let phi = d.inertia_kgm2 * alpha / (fe.max(1.0) * d.l1_m);
         let side = (-0.5 * s[0] - 1.0 * s[2]).clamp(-1.0, 1.0);
-        let st = env.step(&[fe / full, side, phi / lim]).unwrap();
+        let st = env
+            .step(&[main_command_for(env.config().preset, &env.config().vehicle, fe), side, -phi])
+            .unwrap();
         info = st.info;
         if st.terminated {
             return st;
@@ -39,7 +40,7 @@ fn slow_descent_lands_on_both_legs_and_comes_to_rest() {
     let mut env = RocketEnv::new(EnvConfig::default()).unwrap();
     let s = descend(&mut env, 0.5, 1.0);
     let i = s.info;
-    assert_eq!(i.end, Some(EndReason::Rest), "{i:?}");
+    assert_eq!(i.end, Some(EndReason::Asleep), "{i:?}");
     assert_eq!(s.reward, 10.0);
     assert!(i.contacts.left_leg && i.contacts.right_leg && !i.contacts.body);
     assert_eq!(i.thesis_verdict, ThesisVerdict::Landed);
@@ -58,14 +59,14 @@ fn fast_descent_is_a_thesis_landing_but_strictly_a_hard_touchdown() {
     let i = s.info;
     assert!(i.touchdown.unwrap().vz_m_s < -2.0);
     // The legs take the 3 m/s touchdown and the vehicle settles on them.
-    assert_eq!(i.end, Some(EndReason::Rest), "{i:?}");
+    assert_eq!(i.end, Some(EndReason::Asleep), "{i:?}");
     assert_eq!(i.thesis_verdict, ThesisVerdict::Landed);
     assert_eq!(i.strict_verdict, StrictVerdict::NotLanded(StrictFailure::HardTouchdown));
 }
 
 #[test]
 fn landing_beside_the_pad_is_strictly_off_pad() {
-    // Deck 11.55–21.45 m, pad (middle 60 %) 13.53–19.47 m, feet ±1.55 m from the axis: landing at
+    // Deck 11.55–21.45 m, pad (middle 60 %) 13.53–19.47 m, feet ±1.59 m from the axis: landing at
     // x = 14 m puts the left foot on the deck but off the pad.
     let mut env = RocketEnv::new(EnvConfig::default()).unwrap();
     let opts_x = 14.0 / 33.0;
@@ -73,19 +74,19 @@ fn landing_beside_the_pad_is_strictly_off_pad() {
         // Hold x at the start position instead of the deck centre.
         let opts = ResetOptions {
             initial: Some(InitialState::from_fractions([opts_x, 0.45, 0.0, -1.0, 0.0, 0.0])),
-            disturbances: None,
+            ..ResetOptions::default()
         };
         let (_, mut info) = env.reset(Some(0), Some(&opts)).unwrap();
         let x_hold = info.state[0];
-        let full = env.config().vehicle.main_thrust_n;
-        let lim = env.config().vehicle.gimbal_limit_rad;
         loop {
             let d = DesignModel::from_world(env.world());
             let st = info.state;
             let fe = d.mass_kg * (d.gravity_m_s2 + 4.0 * (-1.0 - st[3])) / st[4].cos();
             let phi = d.inertia_kgm2 * (-16.0 * st[4] - 8.0 * st[5]) / (fe.max(1.0) * d.l1_m);
             let side = (-0.5 * (st[0] - x_hold) - st[2]).clamp(-1.0, 1.0);
-            let r = env.step(&[fe / full, side, phi / lim]).unwrap();
+            let r = env
+                .step(&[main_command_for(env.config().preset, &env.config().vehicle, fe), side, -phi])
+                .unwrap();
             info = r.info;
             if r.terminated {
                 break r;
@@ -111,10 +112,11 @@ fn scheduled_barge_motion_moves_and_tilts_the_deck() {
     let opts = ResetOptions {
         initial: Some(InitialState::from_fractions([0.5, 0.9, 0.0, 0.0, 0.0, 0.0])),
         disturbances: Some(dist),
+        ..ResetOptions::default()
     };
     let (_, i0) = env.reset(Some(0), Some(&opts)).unwrap();
     for _ in 0..90 {
-        env.step(&[0.59, 0.0, 0.0]).unwrap();
+        env.step(&[0.16, 0.0, 0.0]).unwrap();
     }
     let b = env.world().barge_pose();
     assert!((b.x - moved.centre_x_m).abs() < 1e-4 && (b.z - 5.3).abs() < 1e-4, "{b:?}");
@@ -133,13 +135,14 @@ fn thrust_noise_is_bounded_and_seeded() {
         let mut env = RocketEnv::new(cfg.clone()).unwrap();
         let opts = ResetOptions {
             initial: Some(InitialState::from_fractions([0.5, 0.9, 0.0, 0.0, 0.0, 0.0])),
-            disturbances: None,
+            ..ResetOptions::default()
         };
         env.reset(Some(seed), Some(&opts)).unwrap();
-        (0..100).map(|_| env.step(&[0.6, 0.0, 0.0]).unwrap().info.thrust.main_n).collect::<Vec<_>>()
+        (0..100).map(|_| env.step(&[0.16, 0.0, 0.0]).unwrap().info.thrust.main_n).collect::<Vec<_>>()
     };
     let a = run(1);
-    let nominal = 0.6 * 519.0;
+    // Thesis level 0.3·(1 + 0.16) of 864.762 N per level (about the hover thrust).
+    let nominal = 0.348 * 864.761904;
     assert!(a.iter().all(|f| *f >= 0.5 * nominal - 1e-9 && *f <= 1.5 * nominal + 1e-9));
     let mean = a.iter().sum::<f64>() / a.len() as f64;
     // Uniform ±50 %: mean within 4 σ/√n of nominal (σ = 0.5/√3 of nominal).
@@ -161,11 +164,12 @@ fn random_barge_motion_stays_within_its_amplitudes_and_follows_the_seed() {
         let opts = ResetOptions {
             initial: Some(InitialState::from_fractions([0.5, 0.9, 0.0, 0.0, 0.0, 0.0])),
             disturbances: Some(dist.clone()),
+            ..ResetOptions::default()
         };
         env.reset(Some(seed), Some(&opts)).unwrap();
         (0..120)
             .map(|_| {
-                env.step(&[0.59, 0.0, 0.0]).unwrap();
+                env.step(&[0.16, 0.0, 0.0]).unwrap();
                 env.world().barge_pose()
             })
             .collect::<Vec<_>>()

@@ -6,6 +6,7 @@ mod bench;
 mod cart_pendulum;
 mod cmd_replay;
 mod cmd_solve;
+mod cmd_validate;
 mod scenario;
 
 use clap::{Parser, Subcommand};
@@ -36,6 +37,10 @@ enum Command {
         /// (same scenario text and seed).
         #[arg(long)]
         resume: bool,
+        /// Behaviour preset of the rocket scenarios' world (thesis or physical), overriding the
+        /// files' `env.preset`.
+        #[arg(long)]
+        preset: Option<String>,
     },
     /// List the built-in scenarios.
     Scenarios,
@@ -43,6 +48,9 @@ enum Command {
     Solve(cmd_solve::SolveArgs),
     /// Turn a saved rocket episode (replay.json) into an animated HTML page.
     Replay(cmd_replay::ReplayArgs),
+    /// Re-simulate a recorded trajectory and compare (e.g. the original thesis simulator's).
+    #[command(subcommand)]
+    Validate(cmd_validate::ValidateWhat),
     /// Measure the performance figures.
     Bench {
         /// Print one JSON object `{name: {median, unit, p99}}`.
@@ -57,9 +65,19 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
-        Command::Run { scenario, out, seed, resume } => run(scenario.as_deref(), &out, seed, resume),
+        Command::Run { scenario, out, seed, resume, preset } => {
+            let preset = match preset.as_deref().map(gnc_rocket::params::Preset::parse).transpose() {
+                Ok(p) => p,
+                Err(e) => {
+                    eprintln!("error: --{e}");
+                    return ExitCode::from(2);
+                }
+            };
+            run(scenario.as_deref(), &out, seed, resume, preset)
+        }
         Command::Solve(args) => code(cmd_solve::run(&args)),
         Command::Replay(args) => code(cmd_replay::run(&args)),
+        Command::Validate(what) => code(cmd_validate::run(&what)),
         Command::Scenarios => {
             for (f, text) in scenario::BUILTIN {
                 match scenario::parse(f, text) {
@@ -92,9 +110,15 @@ fn code(c: i32) -> ExitCode {
     ExitCode::from(u8::try_from(c).unwrap_or(1))
 }
 
-fn run(arg: Option<&str>, out: &std::path::Path, seed: Option<u64>, resume: bool) -> ExitCode {
+fn run(
+    arg: Option<&str>,
+    out: &std::path::Path,
+    seed: Option<u64>,
+    resume: bool,
+    preset: Option<gnc_rocket::params::Preset>,
+) -> ExitCode {
     // Load and validate everything first: a bad file leaves nothing behind.
-    let scenarios = match arg {
+    let mut scenarios = match arg {
         Some(a) => match scenario::load(a) {
             Ok(s) => vec![s],
             Err(e) => {
@@ -116,6 +140,13 @@ fn run(arg: Option<&str>, out: &std::path::Path, seed: Option<u64>, resume: bool
             v
         }
     };
+    if let Some(p) = preset {
+        for s in &mut scenarios {
+            if s.kind.set_preset(p) {
+                s.text = format!("# preset override: {}\n{}", p.name(), s.text);
+            }
+        }
+    }
     let n = scenarios.len();
     let mut rows = Vec::new();
     let mut cached = Vec::new();

@@ -73,6 +73,15 @@ impl Kind {
             Kind::TetherEstimation(s) => s.validate(),
         }
     }
+    /// Set the rocket world's behaviour preset; false (and nothing changed) for other kinds.
+    pub fn set_preset(&mut self, p: gnc_rocket::params::Preset) -> bool {
+        match self {
+            Kind::RocketFreefall(s) => s.env.preset = p,
+            Kind::RocketHover(s) => s.env.preset = p,
+            Kind::CartPendulum(_) | Kind::TetherEstimation(_) => return false,
+        }
+        true
+    }
     /// Run it.
     pub fn run(
         &self,

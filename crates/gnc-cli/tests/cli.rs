@@ -137,3 +137,53 @@ fn solve_reports_status_cost_and_exit_codes() {
     assert_eq!(gnc(&["solve", "retrieval", "--umax", "3", "--out", "s3"], &d).status.code(), Some(3));
     assert_eq!(gnc(&["solve", "retrieval", "--nodes", "1", "--out", "s1"], &d).status.code(), Some(2));
 }
+
+#[test]
+fn validate_rocket_reports_json_and_refuses_bad_files() {
+    let d = scratch("validate");
+    // A reference file of the original simulator, when the shared data are beside the checkout.
+    let given = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/rocket-reference/given");
+    if given.is_dir() {
+        let f = given.join("t01_b.csv");
+        let o = gnc(&["validate", "rocket", f.to_str().unwrap(), "--json"], &d);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        for k in [
+            "file",
+            "rows_compared",
+            "max_pos_err_m",
+            "max_angle_err_rad",
+            "max_vel_err_m_s",
+            "max_omega_err_rad_s",
+            "max_fuel_err_kg",
+            "max_obs_err",
+            "ref_first_contact_step",
+            "first_contact_step",
+            "ref_end",
+            "end",
+        ] {
+            assert!(v.get(k).is_some(), "missing {k} in {v}");
+        }
+        assert!(v["max_pos_err_m"].as_f64().unwrap() < 0.1 && v["ref_end"] == "asleep");
+        let o = gnc(&["validate", "rocket", f.to_str().unwrap(), "--preset", "box2d"], &d);
+        assert_eq!(o.status.code(), Some(2));
+        assert!(String::from_utf8_lossy(&o.stderr).contains("thesis"));
+    }
+    std::fs::write(d.join("short.csv"), "step,t\n0,0\n").unwrap();
+    let o = gnc(&["validate", "rocket", "short.csv"], &d);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("short.csv: missing column `a_main`"));
+    let o = gnc(&["validate", "rocket", "absent.csv"], &d);
+    assert_eq!(o.status.code(), Some(2));
+}
+
+#[test]
+fn run_preset_overrides_the_rocket_world() {
+    let d = scratch("preset");
+    let o = gnc(&["run", "rocket-freefall", "--preset", "physical", "--out", "o"], &d);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let input = std::fs::read_to_string(d.join("o/rocket-freefall/input.toml")).unwrap();
+    assert!(input.contains("# preset override: physical"), "{input}");
+    let o = gnc(&["run", "rocket-freefall", "--preset", "real"], &d);
+    assert_eq!(o.status.code(), Some(2));
+}

@@ -1,8 +1,9 @@
 //! Performance figures for `gnc bench --json`.
 //!
-//! * `rocket.env_steps_per_s`: one environment on one thread, engine on (a damping throttle law
-//!   on the observed sink rate and a swept gimbal), no rendering; episodes reset when they end
-//!   or reach 1000 steps (the reset cost is included).
+//! * `rocket.env_steps_per_s`: one environment (thesis preset) on one thread, engine on (a
+//!   throttle law that brings the sink rate to 3 m/s, so episodes fly, touch down and come to
+//!   rest, and a swept nozzle), no rendering; episodes reset when they end or reach 1000 steps
+//!   (the reset cost is included).
 //! * `rocket.env_batch_steps_per_s`: a [`BatchEnv`] of 64 environments on 2 threads, same law.
 
 use crate::cases::{MAX_STEPS, benchmark_cases};
@@ -12,7 +13,8 @@ use std::time::Instant;
 
 fn law(o: &Obs, k: u64) -> [f64; 3] {
     let s = o.as_slice();
-    [(0.59 - 0.1 * s[3]).clamp(0.0, 1.0), 0.0, 0.3 * ((k as f64) * 0.05).sin()]
+    // Hover is a ≈ 0.16 in the thesis preset; s[3] is the sink rate ż (m/s, full observation).
+    [(0.16 - 0.1 * (s[3] + 3.0)).clamp(0.0, 1.0), 0.0, 0.05 * ((k as f64) * 0.05).sin()]
 }
 
 /// Steps per second of one environment on this thread (median and low tail over ~1 ms batches).

@@ -40,8 +40,8 @@ pub struct DesignModel {
     pub l1_m: f64,
     /// l₂: centre of mass to the side thrusters along the body axis, m.
     pub l2_m: f64,
-    /// l_n: gimbal pivot to nozzle exit, m (reported for comparison with the thesis; it does
-    /// not enter the torque, see the module docs).
+    /// l_n: gimbal pivot to the main force's point, m (0.333; reported for comparison with the
+    /// thesis's 0.1892; it does not enter the torque, see the module docs).
     pub ln_m: f64,
     /// Gravity g, m/s².
     pub gravity_m_s2: f64,
@@ -58,7 +58,7 @@ impl DesignModel {
             // The pivot is the body-frame origin (base centre).
             l1_m: m.com_body[1],
             l2_m: vp.side_thruster_height_m - m.com_body[1],
-            ln_m: vp.nozzle_length_m,
+            ln_m: vp.nozzle_pivot_m + vp.main_exit_offset_m,
             gravity_m_s2: w.world_params().gravity_m_s2,
         }
     }

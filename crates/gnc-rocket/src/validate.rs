@@ -305,13 +305,26 @@ impl Report {
     }
 }
 
-/// Re-simulate `reference` under `preset` and compare (module docs).
+/// Re-simulate `reference` under `preset` with the default world and compare (module docs).
 ///
 /// # Errors
 /// The environment refuses the recorded start (non-finite or non-positive values).
 pub fn validate(reference: &Reference, preset: Preset) -> Result<Report, ValidateError> {
+    validate_with(reference, &EnvConfig { preset, ..EnvConfig::default() })
+}
+
+/// Re-simulate `reference` in an environment of `cfg` (its observation is set to the thesis's,
+/// its disturbances are ignored) and compare.
+///
+/// # Errors
+/// An invalid configuration, or the environment refuses the recorded start.
+pub fn validate_with(reference: &Reference, cfg: &EnvConfig) -> Result<Report, ValidateError> {
     let wrap = |source| ValidateError::Env { file: reference.file.clone(), source };
-    let cfg = EnvConfig { preset, observation: ObservationMode::Thesis, ..EnvConfig::default() };
+    let cfg = EnvConfig {
+        observation: ObservationMode::Thesis,
+        disturbances: Default::default(),
+        ..cfg.clone()
+    };
     let mut env = RocketEnv::new(cfg).map_err(wrap)?;
     let opts = ResetOptions { recorded: Some(reference.start(0)), ..ResetOptions::default() };
     let (obs, _) = env.reset(Some(0), Some(&opts)).map_err(wrap)?;

@@ -188,6 +188,7 @@ impl RocketWorld {
             last: ThrustReport::default(),
             contacts: Contacts::default(),
             sleep_s: [0.0; 4],
+            near: false,
         };
         w.set_body_mass(m0);
         Ok(w)

@@ -253,6 +253,8 @@ pub struct RocketWorld {
     contacts: Contacts,
     /// Box2D's per-body sleep clocks (f32, as Box2D accumulates them), s.
     sleep_s: [f32; 4],
+    /// A part was within the contact zone after the last step (the next one iterates more).
+    near: bool,
 }
 
 impl Clone for RocketWorld {
@@ -285,6 +287,7 @@ impl Clone for RocketWorld {
             last: self.last,
             contacts: self.contacts,
             sleep_s: self.sleep_s,
+            near: self.near,
         }
     }
 }
@@ -666,9 +669,7 @@ impl RocketWorld {
     /// One rapier step with whatever forces are set, then contacts and sleep clocks. Near the
     /// deck or the sea floor the solver iterates more (see [`WorldParams::contact_pgs_iterations`]).
     fn physics_step(&mut self) {
-        let c = self.contacts_within(self.wp.contact_zone_m);
-        let near = c.left_leg || c.right_leg || c.body || c.nozzle;
-        (self.ip.num_internal_pgs_iterations, self.ip.num_internal_stabilization_iterations) = if near {
+        (self.ip.num_internal_pgs_iterations, self.ip.num_internal_stabilization_iterations) = if self.near {
             (self.wp.contact_pgs_iterations, self.wp.stabilization_iterations)
         } else {
             (self.wp.pgs_iterations, 1)
@@ -689,7 +690,7 @@ impl RocketWorld {
             &(),
         );
         self.time_s += self.wp.dt_s;
-        self.contacts = self.read_contacts();
+        (self.contacts, self.near) = self.read_contacts();
         let h = self.wp.dt_s as f32;
         for (k, hb) in self.vehicle_handles().into_iter().enumerate() {
             let b = &self.bodies[hb];
@@ -711,65 +712,58 @@ impl RocketWorld {
         })
     }
 
-    /// Whether a point is within Box2D's contact skin (two polygon radii, 0.02 m) of the deck
-    /// slab or below the sea floor's profile plus the skin: [deck, sea].
-    fn point_contacts(&self, q: [f64; 2], skin: f64) -> [bool; 2] {
+    /// A point's clearance above the deck slab and above the sea floor, m: the deck's is its
+    /// height above the deck surface when it lies over the deck (widened by `margin` each side)
+    /// and not below the slab, +∞ otherwise.
+    fn clearance(&self, q: [f64; 2], margin: f64) -> [f64; 2] {
         let bp = self.barge_pose();
         let u = rotate(-bp.angle, [q[0] - bp.x, q[1] - bp.z]);
-        let deck = u[0].abs() <= 0.5 * self.wp.deck_width_m() + skin
-            && u[1] <= skin
-            && u[1] >= -(self.wp.deck_thickness_m + skin);
+        let over = u[0].abs() <= 0.5 * self.wp.deck_width_m() + margin && u[1] >= -(self.wp.deck_thickness_m + margin);
         let sx = self.wp.width_m / 33.0;
         let prof = &crate::params::SEA_PROFILE_M;
         let x = (q[0] / sx).clamp(0.0, 33.0);
         let i = prof.iter().rposition(|p| p[0] <= x).unwrap_or(0).min(prof.len() - 2);
         let (a, b) = (prof[i], prof[i + 1]);
         let y = a[1] + (b[1] - a[1]) * (x - a[0]) / (b[0] - a[0]);
-        [deck, q[1] <= y + skin]
+        [if over { u[1] } else { f64::INFINITY }, q[1] - y]
     }
 
-    /// Contacts after a step, from the geometry at the step's end: a part touches the barge or
-    /// the sea floor when a corner of its box is within Box2D's skin of it. (Rapier's contact
-    /// pairs are found at the start of the next step; Box2D flags a contact found during the
-    /// step, by its continuous collision, at once.)
-    fn read_contacts(&self) -> Contacts {
-        // Box2D's contact skin: two polygon radii.
-        self.contacts_within(0.02)
-    }
-
-    fn contacts_within(&self, skin: f64) -> Contacts {
+    /// Contacts after a step, from the geometry at the step's end, and whether any part is
+    /// within `contact_zone_m` of the deck or the sea floor. A part touches when a corner of its
+    /// box is within Box2D's skin (two polygon radii, 0.02 m) of the deck slab or the sea floor:
+    /// rapier's contact pairs are found at the start of the next step, while Box2D flags a
+    /// contact found during the step by its continuous collision at once.
+    fn read_contacts(&self) -> (Contacts, bool) {
+        const SKIN: f64 = 0.02;
         let vp = &self.vp;
+        let zone = self.wp.contact_zone_m.max(SKIN);
         let leg_half = [0.5 * vp.leg_width_m, 0.5 * vp.leg_length_m];
         let parts = [
             self.corners(self.h.legs[0], leg_half, [0.0, 0.0]),
             self.corners(self.h.legs[1], leg_half, [0.0, 0.0]),
-            self.corners(
-                self.h.body,
-                [0.5 * vp.body_width_m, 0.5 * vp.body_height_m],
-                [0.0, 0.5 * vp.body_height_m],
-            ),
-            self.corners(
-                self.h.nozzle,
-                [0.5 * vp.nozzle_width_m, 0.5 * vp.nozzle_length_m],
-                [0.0, 0.5 * vp.nozzle_length_m],
-            ),
+            self.corners(self.h.body, [0.5 * vp.body_width_m, 0.5 * vp.body_height_m], [0.0, 0.5 * vp.body_height_m]),
+            self.corners(self.h.nozzle, [0.5 * vp.nozzle_width_m, 0.5 * vp.nozzle_length_m], [0.0, 0.5 * vp.nozzle_length_m]),
         ];
         let mut hit = [[false; 2]; 4];
+        let mut near = false;
         for (k, cs) in parts.iter().enumerate() {
             for q in cs {
-                let c = self.point_contacts(*q, skin);
-                hit[k][0] |= c[0];
-                hit[k][1] |= c[1];
+                let touch = self.clearance(*q, SKIN);
+                hit[k][0] |= touch[0] <= SKIN;
+                hit[k][1] |= touch[1] <= SKIN;
+                let c = self.clearance(*q, zone);
+                near |= c[0] <= zone || c[1] <= zone;
             }
         }
         let any = |k: usize| hit[k][0] || hit[k][1];
-        Contacts {
+        let c = Contacts {
             left_leg: any(0),
             right_leg: any(1),
             body: any(2),
             nozzle: any(3),
             sea: hit.iter().any(|h| h[1]),
-        }
+        };
+        (c, near)
     }
 }
 

@@ -117,15 +117,18 @@
 //! assert_eq!(*sol.t.last().unwrap(), sol.tf);
 //! ```
 
-pub mod dense_lu;
+pub mod dense;
 pub mod lgl;
 pub mod problem;
-pub mod qp_dense;
-mod schur_lu;
 pub mod sqp;
 pub mod transcription_lgl;
 
-pub use dense_lu::DenseLu;
+/// The dense LU of the dynamics Jacobian, at its former path (now [`dense::lu`]).
+pub use dense::lu as dense_lu;
+/// The dense active-set QP solver, at its former path (now [`dense::qp`]).
+pub use dense::qp as qp_dense;
+
+pub use dense::DenseLu;
 
 /// Every value finite. No early exit, so the loop vectorises: the solver checks whole
 /// matrices every iteration.
@@ -133,9 +136,9 @@ pub(crate) fn all_finite(v: &[f64]) -> bool {
     v.iter().fold(true, |ok, x| ok & x.is_finite())
 }
 
+pub use dense::{DenseQp, DenseQpSettings, QpStatus, RowKind};
 pub use problem::{NoPath, Ocp, OcpBuilder, OcpCost, ParametricDynamics, PathConstraints};
-pub use qp_dense::{DenseQp, DenseQpSettings, QpStatus, RowKind};
-pub use sqp::{CondensedNlp, IterationStats, QpBackend, SqpSettings, SqpSolver, Status};
+pub use sqp::{CondensedNlp, IterationStats, QpBackend, SqpReport, SqpSettings, SqpSolver, Status};
 pub use transcription_lgl::{Form, LglSettings, LglSolution, LglSolver, LglTranscription};
 
 /// Errors of the optimal-control layer: bad settings or problem data, non-finite values from a

@@ -35,10 +35,10 @@
 //! differential form, the full LU.
 
 use super::OcpError;
-use super::dense_lu::DenseLu;
+use super::dense::DenseLu;
+use super::dense::schur_lu::{SchurLu, independent_states};
 use super::lgl::Lgl;
 use super::problem::{Ocp, OcpCost, ParametricDynamics, PathConstraints, check_tf_bounds};
-use super::schur_lu::{SchurLu, independent_states};
 use super::sqp::{CondensedNlp, IterationStats, SqpReport, SqpSettings, SqpSolver, Status};
 use crate::scalar::cst;
 use nalgebra::{DMatrix, DVector, SMatrix, SVector};

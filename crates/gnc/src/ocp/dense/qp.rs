@@ -31,7 +31,7 @@
 //! Workspaces (Cholesky factor, J, R, step vectors) are allocated for n and reused; calls
 //! with a different n reallocate them.
 
-use super::OcpError;
+use crate::ocp::OcpError;
 use nalgebra::{DMatrix, DVector};
 
 /// The kind of one constraint row a_iᵀx ? b_i.
@@ -238,7 +238,7 @@ impl DenseQp {
         for i in 0..m {
             self.anorm.push((0..n).fold(0.0f64, |s, k| s.max(a[(i, k)].abs())));
         }
-        let finite = [h.as_slice(), g, a.as_slice(), b].into_iter().all(super::all_finite)
+        let finite = [h.as_slice(), g, a.as_slice(), b].into_iter().all(crate::ocp::all_finite)
             && kinds.iter().all(|k| match *k {
                 RowKind::Elastic(rho) => rho.is_finite() && rho > 0.0,
                 _ => true,

@@ -10,7 +10,8 @@
 //! alike. det J = det S, so J is singular exactly when S is; the identity pivot block needs no
 //! pivoting.
 
-use super::dense_lu::{DenseLu, fref, gemm_sub};
+use super::kernels::{fref, gemm_sub};
+use super::lu::DenseLu;
 use nalgebra::{DMatrix, DVector};
 
 /// The factorisation; see the [module documentation](self).

@@ -1,0 +1,141 @@
+//! Dense kernels on nalgebra storage through faer (sequential): faer views, the matrix
+//! products the SQP's condensing uses, and an unblocked Cholesky factorisation with the
+//! triangular solve of CholeskyQR.
+
+use faer::{MatMut, MatRef, Par};
+use nalgebra::DMatrix;
+
+/// faer view of a nalgebra matrix (both column-major and contiguous: no copy).
+pub(crate) fn fref(m: &DMatrix<f64>) -> MatRef<'_, f64> {
+    MatRef::from_column_major_slice(m.as_slice(), m.nrows(), m.ncols())
+}
+
+/// Mutable faer view of a nalgebra matrix.
+pub(crate) fn fmut(m: &mut DMatrix<f64>) -> MatMut<'_, f64> {
+    let (r, c) = m.shape();
+    MatMut::from_column_major_slice_mut(m.as_mut_slice(), r, c)
+}
+
+/// dst = aᵀ b (faer's SIMD matmul, sequential).
+pub(crate) fn gemm_tn(dst: &mut DMatrix<f64>, a: &DMatrix<f64>, b: &DMatrix<f64>) {
+    faer::linalg::matmul::matmul(
+        fmut(dst),
+        faer::Accum::Replace,
+        fref(a).transpose(),
+        fref(b),
+        1.0,
+        Par::Seq,
+    );
+}
+
+/// dst = aᵀ a over the first `rows` rows of `a`.
+pub(crate) fn gemm_tn_top(dst: &mut DMatrix<f64>, a: &DMatrix<f64>, rows: usize) {
+    let top = MatRef::from_column_major_slice_with_stride(a.as_slice(), rows, a.ncols(), a.nrows());
+    faer::linalg::matmul::matmul(fmut(dst), faer::Accum::Replace, top.transpose(), top, 1.0, Par::Seq);
+}
+
+/// dst = a bᵀ.
+pub(crate) fn gemm_nt(dst: &mut DMatrix<f64>, a: &DMatrix<f64>, b: &DMatrix<f64>) {
+    faer::linalg::matmul::matmul(
+        fmut(dst),
+        faer::Accum::Replace,
+        fref(a),
+        fref(b).transpose(),
+        1.0,
+        Par::Seq,
+    );
+}
+
+/// dst −= a b.
+pub(crate) fn gemm_sub(dst: &mut DMatrix<f64>, a: &DMatrix<f64>, b: &DMatrix<f64>) {
+    faer::linalg::matmul::matmul(fmut(dst), faer::Accum::Add, fref(a), fref(b), -1.0, Par::Seq);
+}
+
+/// In-place Cholesky A = L Lᵀ of a symmetric matrix (lower triangle read, L written there, the
+/// strict upper triangle zeroed). Returns the ratio min L_ii / max L_ii, or `None` when A is
+/// not numerically positive definite.
+pub(crate) fn cholesky_lower(a: &mut DMatrix<f64>) -> Option<f64> {
+    let n = a.nrows();
+    let (mut dmin, mut dmax) = (f64::INFINITY, 0.0f64);
+    for j in 0..n {
+        let mut d = a[(j, j)];
+        for k in 0..j {
+            d -= a[(j, k)] * a[(j, k)];
+        }
+        if !(d > 0.0) {
+            return None;
+        }
+        let d = d.sqrt();
+        a[(j, j)] = d;
+        dmin = dmin.min(d);
+        dmax = dmax.max(d);
+        for i in j + 1..n {
+            let mut s = a[(i, j)];
+            for k in 0..j {
+                s -= a[(i, k)] * a[(j, k)];
+            }
+            a[(i, j)] = s / d;
+        }
+        for i in 0..j {
+            a[(i, j)] = 0.0;
+        }
+    }
+    Some(if n == 0 { 1.0 } else { dmin / dmax })
+}
+
+/// q ← q L⁻ᵀ for lower-triangular L (solves L qᵀ_new = qᵀ).
+pub(crate) fn right_solve_lower_t(q: &mut DMatrix<f64>, l: &DMatrix<f64>) {
+    faer::linalg::triangular_solve::solve_lower_triangular_in_place(
+        fref(l),
+        fmut(q).transpose_mut(),
+        Par::Seq,
+    );
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    fn random(n: usize, m: usize, seed: u64) -> DMatrix<f64> {
+        let mut r = rand_chacha::ChaCha12Rng::seed_from_u64(seed);
+        DMatrix::from_fn(n, m, |_, _| r.random_range(-1.0..1.0))
+    }
+
+    #[test]
+    fn cholesky_qr_of_a_null_space_basis() {
+        // Z = [S; I] with ‖S‖ ~ 1e4, as the SQP's unstable-dynamics bases.
+        let (ny, nf) = (40, 9);
+        let mut z = DMatrix::zeros(ny + nf, nf);
+        let s = random(ny, nf, 9) * 1e4;
+        z.view_mut((0, 0), (ny, nf)).copy_from(&s);
+        z.view_mut((ny, 0), (nf, nf)).fill_with_identity();
+        let mut g = DMatrix::zeros(nf, nf);
+        gemm_tn_top(&mut g, &z, ny);
+        assert!((&g - s.transpose() * &s).norm() <= 1e-14 * g.norm());
+        for i in 0..nf {
+            g[(i, i)] += 1.0;
+        }
+        let g0 = g.clone();
+        let ratio = cholesky_lower(&mut g).unwrap();
+        assert!(ratio > 0.0 && ratio < 1.0);
+        assert!((&g * g.transpose() - &g0).norm() <= 1e-14 * g0.norm());
+        let mut q = z.clone();
+        right_solve_lower_t(&mut q, &g);
+        // One pass: orthonormal to ~ε·cond(Z)²; a second pass to rounding.
+        let mut qtq = DMatrix::zeros(nf, nf);
+        gemm_tn(&mut qtq, &q, &q);
+        let cond2 = 1.0 / (ratio * ratio);
+        assert!((&qtq - DMatrix::identity(nf, nf)).norm() <= 1e3 * f64::EPSILON * cond2);
+        gemm_tn(&mut g, &q, &q);
+        cholesky_lower(&mut g).unwrap();
+        right_solve_lower_t(&mut q, &g);
+        gemm_tn(&mut qtq, &q, &q);
+        assert!((&qtq - DMatrix::identity(nf, nf)).norm() <= 1e-13);
+        // Same range: Q = Z R⁻¹, so Z = Q (QᵀZ).
+        let mut qtz = DMatrix::zeros(nf, nf);
+        gemm_tn(&mut qtz, &q, &z);
+        assert!((&q * qtz - &z).norm() <= 1e-12 * z.norm());
+        assert!(cholesky_lower(&mut DMatrix::from_element(3, 3, 1.0)).is_none());
+    }
+}

@@ -1,0 +1,159 @@
+//! The step's linear algebra: condensing the linearised dynamics (null-space basis Q,
+//! minimum-norm particular solution zp, reduced constraint Jacobian G Q) and the full step
+//! dz = zp + Q d; products with the Lagrangian Hessian by its element blocks.
+
+use super::{CondensedNlp, SqpSolver};
+use crate::ocp::dense::kernels;
+use nalgebra::linalg::householder;
+use nalgebra::{Reflection, Unit};
+
+impl SqpSolver {
+    /// Condense the linearisation: S = −J_y⁻¹J_w on the free components of w, the orthonormal
+    /// basis Q of the null space of J = [J_y J_w], the particular solution zp of J dz = −c
+    /// (scaled into a trust region in force), g0 = g + G zp and G Q. Returns the fraction θ of
+    /// the linearised dynamics residual that zp removes, `None` on non-finite factors (a
+    /// singular J_y).
+    pub(super) fn condense<N: CondensedNlp + ?Sized>(&mut self, nlp: &mut N) -> Option<f64> {
+        let (ny, nf) = (self.ny, self.nf);
+        // Only the free columns of J_w enter S.
+        self.rhs.column_mut(0).copy_from_slice(&self.c);
+        for (jf, &j) in self.free.iter().enumerate() {
+            self.rhs.column_mut(jf + 1).copy_from(&self.jw.column(j));
+        }
+        nlp.solve_jy(&mut self.rhs);
+        // rhs column 0 = −a, columns 1.. = −S.
+        self.rhs.as_mut_slice().iter_mut().for_each(|v| *v = -*v);
+        if !crate::ocp::all_finite(self.rhs.as_slice()) {
+            return None;
+        }
+        // Orthonormal basis Q of the null space of J = [J_y J_w]: thin QR of Z = [S; I].
+        // (Z itself is badly conditioned for unstable dynamics: S grows like the state
+        // transition matrix; Q keeps the reduced QP well scaled.)
+        self.zfull.as_mut_slice().fill(0.0);
+        self.zfull.view_mut((0, 0), (ny, nf)).copy_from(&self.rhs.columns(1, nf));
+        for (jf, &j) in self.free.iter().enumerate() {
+            self.zfull[(ny + j, jf)] = 1.0;
+        }
+        self.null_space_basis();
+        if !crate::ocp::all_finite(self.qbasis.as_slice()) {
+            return None;
+        }
+        // Minimum-norm particular solution zp of J dz = −c and the offsets g0 = g + G zp.
+        for v in 0..ny {
+            self.corr[(v, 0)] = -self.rhs[(v, 0)];
+        }
+        self.offsets_from_corr();
+        let theta = self.relax_into_trust_region();
+        self.g0.copy_from_slice(&self.g);
+        self.g0.gemv(1.0, &self.gjac, &self.zp, 1.0);
+        self.reduce_constraint_jacobian();
+        Some(theta)
+    }
+
+    /// From `corr` = J_y⁻¹·(residual) (overwritten by the solve), the minimum-norm particular
+    /// solution zp = za − Q Qᵀ za with za = (−corr, 0).
+    pub(super) fn offsets_from_corr(&mut self) {
+        let (ny, nw) = (self.ny, self.nw);
+        for v in 0..ny + nw {
+            self.zp[v] = if v < ny { -self.corr[(v, 0)] } else { 0.0 };
+        }
+        self.rtmp.gemv_tr(1.0, &self.qbasis, &self.zp, 0.0);
+        self.zp.gemv(-1.0, &self.qbasis, &self.rtmp, 1.0);
+    }
+
+    /// dz = zp + Q d, d = the QP's step (`qp_x[..nf]`).
+    pub(super) fn step_from_qp(&mut self) {
+        self.dz.copy_from_slice(self.zp.as_slice());
+        let mut dz = nalgebra::DVectorViewMut::from_slice(&mut self.dz, self.ny + self.nw);
+        dz.gemv(1.0, &self.qbasis, &nalgebra::DVectorView::from_slice(&self.qp_x[..self.nf], self.nf), 1.0);
+    }
+
+    /// gr = Qᵀ(∇f + H zp) (overwrites `dz` and `hz`).
+    pub(super) fn linear_term(&mut self) {
+        self.dz.copy_from_slice(self.zp.as_slice());
+        self.hess_times_dz();
+        for v in 0..self.ny + self.nw {
+            self.vtmp[v] = self.grad[v] + self.hz[v];
+        }
+        self.gr.gemv_tr(1.0, &self.qbasis, &self.vtmp, 0.0);
+    }
+
+    /// hz = H dz by the element blocks.
+    pub(super) fn hess_times_dz(&mut self) {
+        self.hz.iter_mut().for_each(|v| *v = 0.0);
+        for (idx, h) in self.blocks_idx.iter().zip(&self.blocks) {
+            for (a, &ia) in idx.iter().enumerate() {
+                let mut s = 0.0;
+                for (b, &ib) in idx.iter().enumerate() {
+                    s += h[(a, b)] * self.dz[ib];
+                }
+                self.hz[ia] += s;
+            }
+        }
+    }
+
+    /// `qbasis` = an orthonormal basis of the range of `zfull` = [S; E] (E: the free
+    /// components of w, so ZᵀZ = SᵀS + I and σ_min(Z) ≥ 1). CholeskyQR: Q = Z L⁻ᵀ with
+    /// L Lᵀ = ZᵀZ, all matrix products. Q is orthonormal to ε·cond(Z)²; a second pass (on Q)
+    /// when that exceeds ~1e-6 (the pivots of L spread by more than 1e5) restores it to rounding
+    /// (CholeskyQR2). Any basis of the null space gives the same SQP step; orthonormality only
+    /// keeps the reduced QP well scaled. Beyond cond(Z) ≈ 1e7 (Gram matrix numerically
+    /// singular) the Householder QR of `zfull`, in place (`zfull` is overwritten).
+    fn null_space_basis(&mut self) {
+        let ny = self.ny;
+        self.qbasis.copy_from(&self.zfull);
+        // Gram matrix SᵀS + I from the S rows only.
+        kernels::gemm_tn_top(&mut self.gram, &self.zfull, ny);
+        for i in 0..self.nf {
+            self.gram[(i, i)] += 1.0;
+        }
+        let ok = match kernels::cholesky_lower(&mut self.gram) {
+            Some(ratio) if ratio > 1e-7 => {
+                kernels::right_solve_lower_t(&mut self.qbasis, &self.gram);
+                ratio > 1e-5 || {
+                    kernels::gemm_tn(&mut self.gram, &self.qbasis, &self.qbasis);
+                    let again = kernels::cholesky_lower(&mut self.gram).is_some();
+                    if again {
+                        kernels::right_solve_lower_t(&mut self.qbasis, &self.gram);
+                    }
+                    again
+                }
+            }
+            _ => false,
+        };
+        if ok {
+            return;
+        }
+        let nf = self.zfull.ncols().min(self.zfull.nrows());
+        for i in 0..nf {
+            self.qr_diag[i] = householder::clear_column_unchecked(&mut self.zfull, i, 0, None);
+        }
+        self.qbasis.fill_with_identity();
+        for i in (0..nf).rev() {
+            let axis = self.zfull.view_range(i.., i);
+            let refl = Reflection::new(Unit::new_unchecked(axis), 0.0);
+            let mut rows = self.qbasis.view_range_mut(i.., i..);
+            refl.reflect_with_sign(&mut rows, self.qr_diag[i].signum());
+        }
+    }
+
+    /// `gred` = G Q over the nonzeros of G only (its rows are mostly bounds and terminal
+    /// conditions: a few entries each).
+    fn reduce_constraint_jacobian(&mut self) {
+        let (ng, nf) = (self.ng, self.nf);
+        let ld = self.qbasis.nrows();
+        let gs = self.gjac.as_slice();
+        let qs = self.qbasis.as_slice();
+        let out = self.gred.as_mut_slice();
+        out.fill(0.0);
+        for v in 0..ld {
+            for (r, &a) in gs[v * ng..(v + 1) * ng].iter().enumerate() {
+                if a != 0.0 {
+                    for j in 0..nf {
+                        out[r + j * ng] += a * qs[v + j * ld];
+                    }
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,584 @@
+//! The [`CondensedNlp`] interface of [`LglTranscription`]: values, first derivatives (one
+//! dual-number pass per node and seed group), the factorised dynamics Jacobian J_y and the
+//! element Hessians of the Lagrangian (hyper-duals).
+
+use super::{Form, GRow, LglTranscription, LuState, eps, eps1, finite, seed, seed1, set_dir};
+use crate::ocp::OcpError;
+use crate::ocp::problem::{OcpCost, ParametricDynamics, PathConstraints};
+use crate::ocp::sqp::CondensedNlp;
+use crate::scalar::cst;
+use nalgebra::{DMatrix, DVector, SVector};
+use num_dual::{DualSVec64, HyperDual64};
+
+impl<M, C, P, const NX: usize, const NU: usize, const NG: usize, const NP: usize> CondensedNlp
+    for LglTranscription<M, C, P, NX, NU, NG, NP>
+where
+    M: ParametricDynamics<NX, NU, NP>,
+    C: OcpCost<NX, NU, NP>,
+    P: PathConstraints<NX, NU, NG, NP>,
+{
+    fn ny(&self) -> usize {
+        self.ny_()
+    }
+    fn nw(&self) -> usize {
+        NX + (self.n + 1) * NU + self.nt + NP
+    }
+    fn ng(&self) -> usize {
+        self.rows.len()
+    }
+    fn w_bounds(&self, lo: &mut [f64], hi: &mut [f64]) {
+        for i in 0..NX {
+            lo[i] = self.ocp.x0_lo[i].max(self.ocp.x_lo[i]);
+            hi[i] = self.ocp.x0_hi[i].min(self.ocp.x_hi[i]);
+        }
+        for k in 0..=self.n {
+            for j in 0..NU {
+                lo[NX + k * NU + j] = self.ocp.u_lo[j];
+                hi[NX + k * NU + j] = self.ocp.u_hi[j];
+            }
+        }
+        if let Some((l, h)) = self.ocp.tf_bounds {
+            lo[self.iw_tf()] = l;
+            hi[self.iw_tf()] = h;
+        }
+        let i0 = self.iw_tf() + self.nt;
+        lo[i0..i0 + NP].copy_from_slice(self.ocp.p_lo.as_slice());
+        hi[i0..i0 + NP].copy_from_slice(self.ocp.p_hi.as_slice());
+    }
+    fn g_bounds(&self, lo: &mut [f64], hi: &mut [f64]) {
+        for (r, row) in self.rows.iter().enumerate() {
+            let (l, h) = match *row {
+                GRow::Row0(_) => (0.0, 0.0),
+                GRow::Terminal(i) => {
+                    (self.ocp.xf_lo[i].max(self.ocp.x_lo[i]), self.ocp.xf_hi[i].min(self.ocp.x_hi[i]))
+                }
+                GRow::Path(_, q) => (self.ocp.g_lo[q], self.ocp.g_hi[q]),
+                GRow::StateBox(_, i) => (self.ocp.x_lo[i], self.ocp.x_hi[i]),
+            };
+            lo[r] = l;
+            hi[r] = h;
+        }
+    }
+
+    fn eval(&mut self, y: &[f64], w: &[f64], c: &mut [f64], g: &mut [f64]) -> Result<f64, OcpError> {
+        self.sync(w);
+        let n = self.n;
+        let p = self.node_p(w);
+        let mut cost = 0.0;
+        for k in 0..=n {
+            let x = self.node_x(y, w, k);
+            let u = self.node_u(w, k);
+            self.fk[k] = self.ocp.model.f_p(self.t[k], &x, &u, &p);
+            cost += self.h
+                * self.lgl.weights()[k]
+                * self.ocp.cost.lagrange_with_rates(self.t[k], &x, &u, &p, &self.fk[k]);
+        }
+        cost += self.ocp.cost.mayer_p(self.t[n], &self.node_x(y, w, n), &p);
+        match self.form {
+            Form::Integral => {
+                let im = self.lgl.int_matrix();
+                for k in 1..=n {
+                    for i in 0..NX {
+                        let mut s = 0.0;
+                        for j in 0..=n {
+                            s += im[(k - 1, j)] * self.fk[j][i];
+                        }
+                        c[(k - 1) * NX + i] = y[(k - 1) * NX + i] - w[i] - self.h * s;
+                    }
+                }
+            }
+            Form::Differential => {
+                let d = self.lgl.diff_matrix();
+                for k in 1..=n {
+                    for i in 0..NX {
+                        let mut s = d[(k, 0)] * w[i];
+                        for j in 1..=n {
+                            s += d[(k, j)] * y[(j - 1) * NX + i];
+                        }
+                        c[(k - 1) * NX + i] = s - self.h * self.fk[k][i];
+                    }
+                }
+            }
+        }
+        for (r, row) in self.rows.iter().enumerate() {
+            g[r] = self.g_value(*row, y, w, &self.fk);
+        }
+        if !cost.is_finite() {
+            return Err(OcpError::NonFinite { what: "cost" });
+        }
+        finite(c, "dynamics")?;
+        finite(g, "constraints")?;
+        Ok(cost)
+    }
+
+    fn linearize(
+        &mut self,
+        y: &[f64],
+        w: &[f64],
+        grad: &mut [f64],
+        jw: &mut DMatrix<f64>,
+        gjac: &mut DMatrix<f64>,
+    ) -> Result<bool, OcpError> {
+        self.sync(w);
+        let p = self.node_p(w);
+        grad.fill(0.0);
+        gjac.as_mut_slice().fill(0.0);
+        for k in 0..=self.n {
+            let x = self.node_x(y, w, k);
+            let u = self.node_u(w, k);
+            self.node_xu_derivatives(k, x, u, p, grad);
+            if NP > 0 {
+                self.node_p_derivatives(k, x, u, p, grad);
+            }
+            if self.nt > 0 {
+                self.node_tf_derivatives(k, x, u, p, grad);
+            }
+        }
+        self.mayer_gradient(y, w, p, grad);
+        finite(grad, "cost gradient")?;
+        self.dynamics_jacobian(jw);
+        self.constraint_jacobian(gjac);
+        finite(jw.as_slice(), "dynamics Jacobian")?;
+        finite(self.jy.as_slice(), "dynamics Jacobian")?;
+        finite(gjac.as_slice(), "constraint Jacobian")?;
+        // Factorised on the first solve: a last, certifying linearisation needs none.
+        self.lu_state = LuState::Stale;
+        Ok(true)
+    }
+
+    fn solve_jy(&mut self, b: &mut DMatrix<f64>) {
+        if self.factor_jy() {
+            match self.schur.as_mut() {
+                Some(s) if self.schur_on => s.solve_mut(b),
+                _ => self.lu.solve_mut(b),
+            }
+        } else {
+            b.fill(f64::NAN);
+        }
+    }
+
+    fn solve_jy_t(&mut self, b: &mut DVector<f64>) {
+        if self.factor_jy() {
+            match self.schur.as_mut() {
+                Some(s) if self.schur_on => s.solve_transpose_mut(b),
+                _ => self.lu.solve_transpose_mut(b),
+            }
+        } else {
+            b.fill(f64::NAN);
+        }
+    }
+
+    fn jy_transpose_mul(&self, v: &[f64], out: &mut [f64]) -> bool {
+        let mut o = nalgebra::DVectorViewMut::from_slice(out, v.len());
+        o.gemv_tr(1.0, &self.jy, &nalgebra::DVectorView::from_slice(v, v.len()), 0.0);
+        true
+    }
+
+    fn hess_blocks(&self) -> Vec<Vec<usize>> {
+        (0..=self.n)
+            .map(|k| {
+                (0..NX)
+                    .map(|i| self.xi(k, i))
+                    .chain((0..NU).map(|j| self.ui(k, j)))
+                    .chain((0..self.nt).map(|_| self.z_tf()))
+                    .chain((0..NP).map(|m| self.z_p(m)))
+                    .collect()
+            })
+            .collect()
+    }
+
+    fn hess_values(
+        &mut self,
+        y: &[f64],
+        w: &[f64],
+        lambda: &[f64],
+        mu: &[f64],
+        blocks: &mut [DMatrix<f64>],
+    ) -> Result<(), OcpError> {
+        self.sync(w);
+        let p = self.node_p(w);
+        self.hessian_weights(lambda, mu);
+        for (k, blk) in blocks.iter_mut().enumerate().take(self.n + 1) {
+            self.node_hessian(k, y, w, p, blk);
+            finite(blk.as_slice(), "Lagrangian Hessian")?;
+        }
+        Ok(())
+    }
+}
+
+impl<M, C, P, const NX: usize, const NU: usize, const NG: usize, const NP: usize>
+    LglTranscription<M, C, P, NX, NU, NG, NP>
+where
+    M: ParametricDynamics<NX, NU, NP>,
+    C: OcpCost<NX, NU, NP>,
+    P: PathConstraints<NX, NU, NG, NP>,
+{
+    /// Node k's rates f_k, their Jacobians A_k = ∂f/∂x, B_k = ∂f/∂u, the quadrature's cost
+    /// gradient in x_k and u_k, and the path constraints' Jacobians in x and u.
+    fn node_xu_derivatives(
+        &mut self,
+        k: usize,
+        x: SVector<f64, NX>,
+        u: SVector<f64, NU>,
+        p: SVector<f64, NP>,
+        grad: &mut [f64],
+    ) {
+        let tk = self.t[k];
+        let wk = self.h * self.lgl.weights()[k];
+        // Seed x.
+        let xd = seed(&x);
+        let ul = u.map(DualSVec64::<NX>::from_re);
+        let pl = p.map(DualSVec64::<NX>::from_re);
+        let td: DualSVec64<NX> = cst(tk);
+        let fx = self.ocp.model.f_p(td, &xd, &ul, &pl);
+        let lx = self.ocp.cost.lagrange_with_rates(td, &xd, &ul, &pl, &fx);
+        for i in 0..NX {
+            self.fk[k][i] = fx[i].re;
+            let e = eps(&fx[i]);
+            for l in 0..NX {
+                self.ak[k][(i, l)] = e[l];
+            }
+        }
+        let gl = eps(&lx);
+        for l in 0..NX {
+            grad[self.xi(k, l)] += wk * gl[l];
+        }
+        // Seed u.
+        let xl = x.map(DualSVec64::<NU>::from_re);
+        let ud = seed(&u);
+        let plu = p.map(DualSVec64::<NU>::from_re);
+        let tu: DualSVec64<NU> = cst(tk);
+        let fu = self.ocp.model.f_p(tu, &xl, &ud, &plu);
+        let lu = self.ocp.cost.lagrange_with_rates(tu, &xl, &ud, &plu, &fu);
+        for i in 0..NX {
+            let e = eps(&fu[i]);
+            for m in 0..NU {
+                self.bk[k][(i, m)] = e[m];
+            }
+        }
+        let gu = eps(&lu);
+        for m in 0..NU {
+            grad[self.ui(k, m)] += wk * gu[m];
+        }
+        if NG > 0 {
+            let gxv = self.ocp.path.g(td, &xd, &ul, &pl);
+            let guv = self.ocp.path.g(tu, &xl, &ud, &plu);
+            let pj = &mut self.path_jac[k];
+            for r in 0..NG {
+                pj.gx.set_row(r, &eps(&gxv[r]).transpose());
+                pj.gu.set_row(r, &eps(&guv[r]).transpose());
+            }
+        }
+    }
+
+    /// Node k's derivatives in the parameters p (rates, cost, path constraints).
+    fn node_p_derivatives(
+        &mut self,
+        k: usize,
+        x: SVector<f64, NX>,
+        u: SVector<f64, NU>,
+        p: SVector<f64, NP>,
+        grad: &mut [f64],
+    ) {
+        let tk = self.t[k];
+        let wk = self.h * self.lgl.weights()[k];
+        let xp = x.map(DualSVec64::<NP>::from_re);
+        let up = u.map(DualSVec64::<NP>::from_re);
+        let pd = seed(&p);
+        let tp: DualSVec64<NP> = cst(tk);
+        let fp = self.ocp.model.f_p(tp, &xp, &up, &pd);
+        for i in 0..NX {
+            self.pk[k].set_row(i, &eps(&fp[i]).transpose());
+        }
+        let gl = eps(&self.ocp.cost.lagrange_with_rates(tp, &xp, &up, &pd, &fp));
+        for m in 0..NP {
+            grad[self.z_p(m)] += wk * gl[m];
+        }
+        if NG > 0 {
+            let gpv = self.ocp.path.g(tp, &xp, &up, &pd);
+            for r in 0..NG {
+                self.path_jac[k].gp.set_row(r, &eps(&gpv[r]).transpose());
+            }
+        }
+    }
+
+    /// Node k's derivatives in a free final time: t_k and h depend on it.
+    fn node_tf_derivatives(
+        &mut self,
+        k: usize,
+        x: SVector<f64, NX>,
+        u: SVector<f64, NU>,
+        p: SVector<f64, NP>,
+        grad: &mut [f64],
+    ) {
+        let (tt, ht) = self.time_at(k, seed1(self.tf_now));
+        let x1 = x.map(DualSVec64::<1>::from_re);
+        let u1 = u.map(DualSVec64::<1>::from_re);
+        let p1 = p.map(DualSVec64::<1>::from_re);
+        let ft = self.ocp.model.f_p(tt, &x1, &u1, &p1);
+        for i in 0..NX {
+            self.ftk[k][i] = eps1(&(ft[i] * ht));
+        }
+        let lt = self.ocp.cost.lagrange_with_rates(tt, &x1, &u1, &p1, &ft) * ht * self.lgl.weights()[k];
+        let z = self.z_tf();
+        grad[z] += eps1(&lt);
+        if NG > 0 {
+            let gtv = self.ocp.path.g(tt, &x1, &u1, &p1);
+            for r in 0..NG {
+                self.path_jac[k].gt[r] = eps1(&gtv[r]);
+            }
+        }
+    }
+
+    /// The Mayer term's gradient in x_N, p and a free final time.
+    fn mayer_gradient(&self, y: &[f64], w: &[f64], p: SVector<f64, NP>, grad: &mut [f64]) {
+        let n = self.n;
+        let xn = self.node_x(y, w, n);
+        let td: DualSVec64<NX> = cst(self.t[n]);
+        let phi = self.ocp.cost.mayer_p(td, &seed(&xn), &p.map(DualSVec64::<NX>::from_re));
+        let gp = eps(&phi);
+        for l in 0..NX {
+            grad[self.xi(n, l)] += gp[l];
+        }
+        if NP > 0 {
+            let tp: DualSVec64<NP> = cst(self.t[n]);
+            let phi = self.ocp.cost.mayer_p(tp, &xn.map(DualSVec64::<NP>::from_re), &seed(&p));
+            let gp = eps(&phi);
+            for m in 0..NP {
+                grad[self.z_p(m)] += gp[m];
+            }
+        }
+        if self.nt > 0 {
+            let phi = self.ocp.cost.mayer_p(
+                seed1(self.tf_now),
+                &xn.map(DualSVec64::<1>::from_re),
+                &p.map(DualSVec64::<1>::from_re),
+            );
+            let z = self.z_tf();
+            grad[z] += eps1(&phi);
+        }
+    }
+
+    /// J_w = ∂c/∂w and J_y = ∂c/∂y (kept for the factorisation) from the nodes' Jacobians.
+    fn dynamics_jacobian(&mut self, jw: &mut DMatrix<f64>) {
+        // Column-major slices: these loops run every iteration.
+        jw.as_mut_slice().fill(0.0);
+        self.jy.as_mut_slice().fill(0.0);
+        match self.form {
+            Form::Integral => self.dynamics_jacobian_integral(jw),
+            Form::Differential => self.dynamics_jacobian_differential(jw),
+        }
+    }
+
+    fn dynamics_jacobian_integral(&mut self, jw: &mut DMatrix<f64>) {
+        let (n, h) = (self.n, self.h);
+        // Row block k − 1 of c is X_k − X_0 − h Σ_j I[k−1, j] f_j, so column (j, l) of
+        // ∂c/∂X_j holds −h I[k−1, j] A_j[:, l] in rows (k−1)·NX.. (plus I on J_y's
+        // diagonal and −I in the X_0 columns of J_w).
+        let ny = n * NX;
+        let ims = self.lgl.int_matrix().as_slice();
+        let icol = |j: usize| &ims[j * n..(j + 1) * n];
+        let fill = |col: &mut [f64], ic: &[f64], v: [f64; NX]| {
+            for (blk, &ikj) in col.chunks_exact_mut(NX).zip(ic) {
+                for i in 0..NX {
+                    blk[i] += ikj * v[i];
+                }
+            }
+        };
+        let jys = self.jy.as_mut_slice();
+        for j in 1..=n {
+            for l in 0..NX {
+                let v = std::array::from_fn(|i| -h * self.ak[j][(i, l)]);
+                fill(&mut jys[((j - 1) * NX + l) * ny..][..ny], icol(j), v);
+            }
+        }
+        for r in 0..ny {
+            jys[r * ny + r] += 1.0;
+        }
+        let jws = jw.as_mut_slice();
+        for l in 0..NX {
+            let col = &mut jws[l * ny..][..ny];
+            fill(col, icol(0), std::array::from_fn(|i| -h * self.ak[0][(i, l)]));
+            for blk in col.chunks_exact_mut(NX) {
+                blk[l] -= 1.0;
+            }
+        }
+        for j in 0..=n {
+            for m in 0..NU {
+                let v = std::array::from_fn(|i| -h * self.bk[j][(i, m)]);
+                fill(&mut jws[(NX + j * NU + m) * ny..][..ny], icol(j), v);
+            }
+        }
+        let ip = self.iw_tf() + self.nt;
+        for m in 0..NP {
+            for j in 0..=n {
+                let v = std::array::from_fn(|i| -h * self.pk[j][(i, m)]);
+                fill(&mut jws[(ip + m) * ny..][..ny], icol(j), v);
+            }
+        }
+        if self.nt > 0 {
+            let it = self.iw_tf();
+            for j in 0..=n {
+                let v = std::array::from_fn(|i| -self.ftk[j][i]);
+                fill(&mut jws[it * ny..][..ny], icol(j), v);
+            }
+        }
+    }
+
+    fn dynamics_jacobian_differential(&mut self, jw: &mut DMatrix<f64>) {
+        let (n, h) = (self.n, self.h);
+        let d = self.lgl.diff_matrix();
+        for k in 1..=n {
+            let r0 = (k - 1) * NX;
+            for i in 0..NX {
+                jw[(r0 + i, i)] += d[(k, 0)];
+                for j in 1..=n {
+                    self.jy[(r0 + i, (j - 1) * NX + i)] += d[(k, j)];
+                }
+                for l in 0..NX {
+                    self.jy[(r0 + i, r0 + l)] -= h * self.ak[k][(i, l)];
+                }
+                for m in 0..NU {
+                    jw[(r0 + i, NX + k * NU + m)] -= h * self.bk[k][(i, m)];
+                }
+                let ip = self.iw_tf() + self.nt;
+                for m in 0..NP {
+                    jw[(r0 + i, ip + m)] -= h * self.pk[k][(i, m)];
+                }
+                if self.nt > 0 {
+                    jw[(r0 + i, self.iw_tf())] -= self.ftk[k][i];
+                }
+            }
+        }
+    }
+
+    /// ∂g/∂(y, w): the differential form's first row, terminal, path and state-box rows.
+    fn constraint_jacobian(&self, gjac: &mut DMatrix<f64>) {
+        let (n, h) = (self.n, self.h);
+        for (r, row) in self.rows.iter().enumerate() {
+            match *row {
+                GRow::Row0(i) => {
+                    let d = self.lgl.diff_matrix();
+                    for j in 0..=n {
+                        gjac[(r, self.xi(j, i))] += d[(0, j)];
+                    }
+                    for l in 0..NX {
+                        gjac[(r, self.xi(0, l))] -= h * self.ak[0][(i, l)];
+                    }
+                    for m in 0..NU {
+                        gjac[(r, self.ui(0, m))] -= h * self.bk[0][(i, m)];
+                    }
+                    for m in 0..NP {
+                        gjac[(r, self.z_p(m))] -= h * self.pk[0][(i, m)];
+                    }
+                    if self.nt > 0 {
+                        gjac[(r, self.z_tf())] -= self.ftk[0][i];
+                    }
+                }
+                GRow::Terminal(i) => gjac[(r, self.xi(n, i))] = 1.0,
+                GRow::StateBox(k, i) => gjac[(r, self.xi(k, i))] = 1.0,
+                GRow::Path(k, q) => {
+                    let pj = &self.path_jac[k];
+                    for l in 0..NX {
+                        gjac[(r, self.xi(k, l))] = pj.gx[(q, l)];
+                    }
+                    for m in 0..NU {
+                        gjac[(r, self.ui(k, m))] = pj.gu[(q, m)];
+                    }
+                    for m in 0..NP {
+                        gjac[(r, self.z_p(m))] = pj.gp[(q, m)];
+                    }
+                    if self.nt > 0 {
+                        gjac[(r, self.z_tf())] = pj.gt[q];
+                    }
+                }
+            }
+        }
+    }
+
+    /// The weights ω_k of f at each node and μ_path of the path constraints in the
+    /// Lagrangian, from λ (dynamics) and μ (general constraints).
+    fn hessian_weights(&mut self, lambda: &[f64], mu: &[f64]) {
+        let (n, h) = (self.n, self.h);
+        let free = self.nt > 0;
+        // Weights ω_j on f at node j. With a fixed final time they include h; with a free one
+        // h(tf) is applied inside the hyper-dual evaluation (it depends on tf).
+        let hfac = if free { 1.0 } else { h };
+        let omega = &mut self.omega;
+        omega.iter_mut().for_each(|o| o.fill(0.0));
+        match self.form {
+            Form::Integral => {
+                let im = self.lgl.int_matrix();
+                for j in 0..=n {
+                    for k in 1..=n {
+                        let c = -hfac * im[(k - 1, j)];
+                        for i in 0..NX {
+                            omega[j][i] += c * lambda[(k - 1) * NX + i];
+                        }
+                    }
+                }
+            }
+            Form::Differential => {
+                for k in 1..=n {
+                    for i in 0..NX {
+                        omega[k][i] = -hfac * lambda[(k - 1) * NX + i];
+                    }
+                }
+            }
+        }
+        self.mu_path.iter_mut().for_each(|m| m.fill(0.0));
+        for (r, row) in self.rows.iter().enumerate() {
+            match *row {
+                GRow::Row0(i) => self.omega[0][i] += -hfac * mu[r],
+                GRow::Path(k, q) => self.mu_path[k][q] += mu[r],
+                _ => {}
+            }
+        }
+    }
+
+    /// The element Hessian of the Lagrangian on node k's variables (x_k, u_k, [tf], p), by
+    /// hyper-dual evaluations of its terms.
+    fn node_hessian(&self, k: usize, y: &[f64], w: &[f64], p: SVector<f64, NP>, blk: &mut DMatrix<f64>) {
+        let (n, h, nt) = (self.n, self.h, self.nt);
+        let free = nt > 0;
+        let nv = NX + NU + nt + NP;
+        let x = self.node_x(y, w, k);
+        let u = self.node_u(w, k);
+        let tk = self.t[k];
+        let wk = h * self.lgl.weights()[k];
+        for a in 0..nv {
+            for b in a..nv {
+                let mut xh = x.map(HyperDual64::from_re);
+                let mut uh = u.map(HyperDual64::from_re);
+                let mut tfh = HyperDual64::from_re(self.tf_now);
+                let mut ph = p.map(HyperDual64::from_re);
+                set_dir(&mut xh, &mut uh, &mut tfh, &mut ph, nt, a, true);
+                set_dir(&mut xh, &mut uh, &mut tfh, &mut ph, nt, b, false);
+                let (th, hh) = if free { self.time_at(k, tfh) } else { (cst(tk), cst(h)) };
+                let fv = self.ocp.model.f_p(th, &xh, &uh, &ph);
+                let lag = self.ocp.cost.lagrange_with_rates(th, &xh, &uh, &ph, &fv);
+                let mut s = if free { lag * (hh * self.lgl.weights()[k]) } else { lag * wk };
+                for i in 0..NX {
+                    if free {
+                        s += fv[i] * (hh * self.omega[k][i]);
+                    } else {
+                        s += fv[i] * self.omega[k][i];
+                    }
+                }
+                if NG > 0 {
+                    let gv = self.ocp.path.g(th, &xh, &uh, &ph);
+                    for r in 0..NG {
+                        s += gv[r] * self.mu_path[k][r];
+                    }
+                }
+                // Φ(tf, x_N, p) does not depend on u.
+                let is_u = |v: usize| (NX..NX + NU).contains(&v);
+                if k == n && !is_u(a) && !is_u(b) {
+                    s += self.ocp.cost.mayer_p(if free { tfh } else { th }, &xh, &ph);
+                }
+                blk[(a, b)] = s.eps1eps2;
+                blk[(b, a)] = s.eps1eps2;
+            }
+        }
+    }
+}

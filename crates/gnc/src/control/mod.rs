@@ -2,4 +2,5 @@
 //! issues.
 
 pub mod lqr;
+pub mod nmpc;
 pub mod pid;

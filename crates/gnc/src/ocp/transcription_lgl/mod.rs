@@ -129,6 +129,8 @@ pub struct LglTranscription<M, C, P, const NX: usize, const NU: usize, const NG:
     tf_now: f64,
     // The parameter values `pack` writes (the guess, or the warm-start values).
     p_now: SVector<f64, NP>,
+    // The control at node 0, when fixed (`set_initial_control`): a continuity constraint.
+    u0_fixed: Option<SVector<f64, NU>>,
     rows: Vec<GRow>,
     // Per-node first-derivative cache.
     fk: Vec<SVector<f64, NX>>,
@@ -241,6 +243,7 @@ where
             t: vec![0.0; n + 1],
             tf_now,
             p_now,
+            u0_fixed: None,
             rows: Vec::new(),
             fk: vec![SVector::zeros(); n + 1],
             ak: vec![SMatrix::zeros(); n + 1],
@@ -415,6 +418,32 @@ where
         self.ocp.x0_lo = *x0;
         self.ocp.x0_hi = *x0;
         self.check_x0_bounds()
+    }
+
+    /// Fix the control at the first node, u(t0) = u0 (clamped to the control bounds), or free
+    /// it again with `None` — the continuity constraint of a predictive controller that
+    /// re-plans from a future time at which the control is already decided. Fixing or freeing
+    /// changes the NLP's structure (which components of w are free); changing a fixed value
+    /// does not.
+    ///
+    /// # Errors
+    /// [`OcpError::NonFinite`] for a non-finite u0.
+    pub fn set_initial_control(&mut self, u0: Option<&SVector<f64, NU>>) -> Result<(), OcpError> {
+        if let Some(u) = u0 {
+            if u.iter().any(|v| !v.is_finite()) {
+                return Err(OcpError::NonFinite { what: "initial control" });
+            }
+            self.u0_fixed =
+                Some(SVector::<f64, NU>::from_fn(|j, _| u[j].clamp(self.ocp.u_lo[j], self.ocp.u_hi[j])));
+        } else {
+            self.u0_fixed = None;
+        }
+        Ok(())
+    }
+
+    /// The fixed control at the first node, if any ([`set_initial_control`](Self::set_initial_control)).
+    pub fn initial_control(&self) -> Option<&SVector<f64, NU>> {
+        self.u0_fixed.as_ref()
     }
 
     /// The problem (with a free final time, `ocp().tf` is the guess of tf).

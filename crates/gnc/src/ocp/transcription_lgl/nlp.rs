@@ -37,6 +37,10 @@ where
                 hi[NX + k * NU + j] = self.ocp.u_hi[j];
             }
         }
+        if let Some(u0) = &self.u0_fixed {
+            lo[NX..NX + NU].copy_from_slice(u0.as_slice());
+            hi[NX..NX + NU].copy_from_slice(u0.as_slice());
+        }
         if let Some((l, h)) = self.ocp.tf_bounds {
             lo[self.iw_tf()] = l;
             hi[self.iw_tf()] = h;

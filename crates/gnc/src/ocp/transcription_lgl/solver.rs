@@ -159,6 +159,25 @@ where
         self.sqp.refresh_bounds(&self.tr)
     }
 
+    /// Fix the control at the first node to `u0` (clamped to the control bounds), or free it
+    /// with `None` ([`LglTranscription::set_initial_control`]). Fixing a free control, or
+    /// freeing a fixed one, changes the NLP's structure and rebuilds the SQP workspace (an
+    /// allocation; its multipliers are reset); a new value for an already fixed control does
+    /// not.
+    ///
+    /// # Errors
+    /// A non-finite u0, or the SQP setup failing.
+    pub fn set_initial_control(&mut self, u0: Option<&SVector<f64, NU>>) -> Result<(), OcpError> {
+        let was_fixed = self.tr.initial_control().is_some();
+        self.tr.set_initial_control(u0)?;
+        if was_fixed == u0.is_some() {
+            self.sqp.refresh_bounds(&self.tr)
+        } else {
+            self.sqp = SqpSolver::new(&self.tr, self.sqp.settings().clone())?;
+            Ok(())
+        }
+    }
+
     /// Solve from the default guess: states linearly interpolated between the initial and the
     /// terminal conditions (midpoints of finite bounds, else the initial value), controls at
     /// the midpoint of their bounds or, with an infinite side, 0 clamped to the bounds; a free
@@ -215,12 +234,37 @@ where
         &mut self,
         prev: &LglSolution<NX, NU, NP>,
     ) -> Result<LglSolution<NX, NU, NP>, OcpError> {
+        self.warm_start(prev, false);
+        self.run()
+    }
+
+    /// As [`solve_warm`](Self::solve_warm), but nodes outside the previous solution's horizon
+    /// take its first or last node values instead of its polynomials' extrapolation: the
+    /// warm start of a receding horizon moved past the previous end (a degree-N polynomial
+    /// extrapolated by a fraction δ of its half-interval grows like T_N(1 + δ) — about 240 for
+    /// N = 24, δ = 0.033 — which a single real-time iteration would not undo).
+    ///
+    /// # Errors
+    /// As [`SqpSolver::solve`].
+    pub fn solve_warm_held(
+        &mut self,
+        prev: &LglSolution<NX, NU, NP>,
+    ) -> Result<LglSolution<NX, NU, NP>, OcpError> {
+        self.warm_start(prev, true);
+        self.run()
+    }
+
+    /// Load the warm start from `prev` (see [`solve_warm`](Self::solve_warm)); with `hold`,
+    /// times outside its horizon are clamped into it.
+    fn warm_start(&mut self, prev: &LglSolution<NX, NU, NP>, hold: bool) {
         self.tr.set_guess(prev.tf, &prev.p);
         let same = prev.t.len() == self.tr.times().len()
             && prev.t.first() == self.tr.times().first()
             && prev.t.last() == self.tr.times().last();
-        let xs: Vec<_> = self.tr.times().iter().map(|&t| prev.state_at(t)).collect();
-        let us: Vec<_> = self.tr.times().iter().map(|&t| prev.control_at(t)).collect();
+        let (a, b) = (prev.t.first().copied().unwrap_or(0.0), prev.t.last().copied().unwrap_or(0.0));
+        let at = |t: f64| if hold && a <= b { t.clamp(a, b) } else { t };
+        let xs: Vec<_> = self.tr.times().iter().map(|&t| prev.state_at(at(t))).collect();
+        let us: Vec<_> = self.tr.times().iter().map(|&t| prev.control_at(at(t))).collect();
         self.tr.pack(&xs, &us, &mut self.sqp.y, &mut self.sqp.w);
         // Multipliers from the previous solution: μ and ν always (same structure); λ as well
         // when the nodes did not move, else re-estimated on the first iteration.
@@ -234,7 +278,6 @@ where
         } else {
             self.sqp.reset_lambda();
         }
-        self.run()
     }
 
     fn run(&mut self) -> Result<LglSolution<NX, NU, NP>, OcpError> {

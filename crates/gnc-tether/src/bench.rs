@@ -9,12 +9,29 @@
 //!   x_a = [x; v; w], n_a = 4 + 2 + 3 = 9, 18 cubature points (target median ≤ 5 µs).
 //! - `estimate.srckf_step_tether`: [`SrCkf`] predict + update (target ≤ 10 µs).
 //! - `estimate.ukf_step_tether`, `estimate.ekf_step_tether`: [`Ukf`], [`Ekf`] predict + update.
+//!
+//! And the predictive controller's update (`gnc::control::nmpc`) in the loop of the seed's
+//! Fig. 6 case, on the rigid model (the multibody truth, sensors and CKF are the harness's):
+//! retrieval with N = 32, a 1 s sample time at 400 km (≈ 1.13e-3 rad of orbit), τ from 0 to
+//! 10, receding horizon and soft terminal conditions after τ = 4, prediction and continuity
+//! on; the truth starts off the reference by [`WARM_PERTURBATION`] and follows the rigid model
+//! under the applied control. One timed run is one update (plus one RK4 step of the truth, a
+//! few µs); the loop restarts from τ = 0 when it reaches τ = 10.
+//!
+//! - `nmpc.retrieval_update`: full convergence per update (target ≤ 0.8 ms).
+//! - `nmpc.retrieval_update_rti`: one real-time SQP iteration per update (target ≤ 0.15 ms).
 
+use crate::bench_ocp::WARM_PERTURBATION;
 use crate::estimation::{PlanarTensionReel, planar_process};
+use crate::params::TetherParams;
+use crate::retrieval::{LengthAccelerationCost, TransferProblem};
 use crate::rigid::ClassicTether;
-use gnc::bench::{Figure, Unit, time_per_call};
+use gnc::bench::{Figure, Unit, time_per_call, time_runs};
+use gnc::control::nmpc::{IterationMode, Nmpc, NmpcSettings};
+use gnc::dynamics::Dynamics;
 use gnc::dynamics::MeasurementModel;
 use gnc::estimate::{Ckf, Ekf, Filter, SrCkf, Ukf, UkfSettings};
+use gnc::ocp::{LglSettings, NoPath, SqpSettings};
 use gnc::rng::{normal, stream};
 use nalgebra::{Matrix3, Matrix4, Vector1, Vector3, Vector4};
 
@@ -68,7 +85,7 @@ fn step<F: Filter<4, 1>>(f: &mut F, tr: &Track, k: &mut usize) {
     *k += 1;
 }
 
-/// The estimator figures (≈ 1 s each).
+/// The estimator figures (≈ 1 s each) and the NMPC update figures (≈ 1.5 s each).
 ///
 /// # Panics
 /// Never on the built-in, validated setup (the constructors' `expect`s cannot fail).
@@ -76,7 +93,7 @@ pub fn figures() -> Vec<Figure> {
     figures_where(&|_| true)
 }
 
-/// The estimator figures whose name `keep` accepts (the others are not timed).
+/// The figures whose name `keep` accepts (the others are not timed).
 ///
 /// # Panics
 /// As [`figures`].
@@ -119,7 +136,66 @@ pub fn figures_where(keep: &dyn Fn(&str) -> bool) -> Vec<Figure> {
             step(&mut ekf, &tr, &mut k)
         }));
     }
+    for (name, mode) in [
+        ("nmpc.retrieval_update", IterationMode::FullConvergence),
+        ("nmpc.retrieval_update_rti", IterationMode::RealTimeIteration),
+    ] {
+        if keep(name) {
+            out.extend(nmpc_update(name, mode));
+        }
+    }
     out
+}
+
+/// Time budget of an NMPC figure (s).
+const BUDGET_NMPC_S: f64 = 1.5;
+
+type RetrievalNmpc = Nmpc<ClassicTether, LengthAccelerationCost, NoPath, 4, 1, 0>;
+
+/// The NMPC driver of the Fig. 6 loop (see the module documentation).
+fn fig6_driver(mode: IterationMode) -> Option<RetrievalNmpc> {
+    let p = TransferProblem::retrieval();
+    let lgl = LglSettings { nodes: 32, ..Default::default() };
+    let reference = crate::retrieval::solve(&p, lgl.clone(), SqpSettings::default()).ok()?;
+    let settings = NmpcSettings {
+        sample_time: TetherParams::default().mean_motion_rad_s(),
+        t_crit: 4.0,
+        mode,
+        ..Default::default()
+    };
+    Nmpc::new(p.ocp().ok()?, reference, lgl, SqpSettings::default(), settings).ok()
+}
+
+/// One sample of the rigid truth under the driver's control (RK4, the control read at the
+/// stage times as the plant would see it).
+fn truth_step(nmpc: &RetrievalNmpc, t: f64, x: &Vector4<f64>, dt: f64) -> Vector4<f64> {
+    let f = |s: f64, x: &Vector4<f64>| ClassicTether.f(s, x, &nmpc.control(s));
+    let k1 = f(t, x);
+    let k2 = f(t + 0.5 * dt, &(x + k1 * (0.5 * dt)));
+    let k3 = f(t + 0.5 * dt, &(x + k2 * (0.5 * dt)));
+    let k4 = f(t + dt, &(x + k3 * dt));
+    x + (k1 + (k2 + k3) * 2.0 + k4) * (dt / 6.0)
+}
+
+/// An NMPC update figure (`None` when the setup fails).
+fn nmpc_update(name: &str, mode: IterationMode) -> Option<Figure> {
+    let p = TransferProblem::retrieval();
+    let x0 = p.x0 + Vector4::from(WARM_PERTURBATION);
+    let dt = TetherParams::default().mean_motion_rad_s();
+    let mut nmpc = fig6_driver(mode)?;
+    let (mut t, mut x) = (0.0, x0);
+    Some(time_runs(name, Unit::Ms, BUDGET_NMPC_S, 5, || {
+        if t >= p.tauf
+            && let Some(n) = fig6_driver(mode)
+        {
+            (nmpc, t, x) = (n, 0.0, x0);
+        }
+        // A failed update keeps the plan in force; the figure times it all the same.
+        let r = nmpc.update(t, &x).map(|r| r.iterations).unwrap_or(0);
+        x = truth_step(&nmpc, t, &x, dt);
+        t += dt;
+        r
+    }))
 }
 
 #[cfg(test)]

@@ -1,0 +1,75 @@
+//! The receding-horizon helpers of [`LglSolver`]: a fixed first control
+//! (`set_initial_control`, the continuity constraint of a predictive controller) and the warm
+//! start that holds the end values past the previous horizon (`solve_warm_held`).
+
+use gnc::dynamics::Dynamics;
+use gnc::ocp::{LglSettings, LglSolver, NoPath, Ocp, OcpCost, OcpError, SqpSettings, Status};
+use gnc::scalar::Scalar;
+use nalgebra::{SVector, Vector1, Vector2};
+
+/// Double integrator ẍ = u.
+#[derive(Clone, Copy)]
+struct Di;
+impl Dynamics<2, 1> for Di {
+    fn f<S: Scalar>(&self, _t: S, x: &SVector<S, 2>, u: &SVector<S, 1>) -> SVector<S, 2> {
+        SVector::<S, 2>::new(x[1], u[0])
+    }
+}
+/// ∫ u² dt.
+#[derive(Clone, Copy)]
+struct Energy;
+impl OcpCost<2, 1> for Energy {
+    fn lagrange<S: Scalar>(&self, _t: S, _x: &SVector<S, 2>, u: &SVector<S, 1>) -> S {
+        u[0] * u[0]
+    }
+}
+
+fn solver() -> LglSolver<Di, Energy, NoPath, 2, 1, 0> {
+    let ocp = Ocp::builder(Di, Energy)
+        .horizon(0.0, 1.0)
+        .initial_state(Vector2::new(0.0, 0.0))
+        .terminal_state(Vector2::new(1.0, 0.0))
+        .build()
+        .unwrap();
+    LglSolver::new(ocp, LglSettings { nodes: 10, ..Default::default() }, SqpSettings::default()).unwrap()
+}
+
+#[test]
+fn a_fixed_first_control_is_kept_and_can_be_freed_again() {
+    let mut s = solver();
+    // Free: the analytic optimum u = 6 − 12t, J = 12 (the transcription is exact here).
+    let free = s.solve_cold().unwrap();
+    assert_eq!(free.status, Status::Converged);
+    assert!((free.cost - 12.0).abs() < 1e-9);
+    for u0 in [3.0, 4.0] {
+        s.set_initial_control(Some(&Vector1::new(u0))).unwrap();
+        let sol = s.solve_warm(&free).unwrap();
+        assert_eq!(sol.status, Status::Converged, "u0 = {u0}");
+        assert_eq!(sol.u[0][0], u0);
+        // One more constraint can only raise the optimum.
+        assert!(sol.cost >= 12.0 - 1e-9, "u0 = {u0}: J = {}", sol.cost);
+    }
+    s.set_initial_control(None).unwrap();
+    let again = s.solve_cold().unwrap();
+    assert!((again.cost - 12.0).abs() < 1e-9);
+    assert!(matches!(s.set_initial_control(Some(&Vector1::new(f64::NAN))), Err(OcpError::NonFinite { .. })));
+}
+
+#[test]
+fn the_held_warm_start_equals_the_plain_one_inside_the_old_horizon() {
+    let mut s = solver();
+    let prev = s.solve_cold().unwrap();
+    let x = prev.state_at(0.2);
+    s.set_horizon(0.2, 1.0).unwrap();
+    s.set_initial_state(&x).unwrap();
+    let a = s.solve_warm(&prev).unwrap();
+    let b = s.solve_warm_held(&prev).unwrap();
+    assert_eq!(a.cost, b.cost);
+    assert_eq!(a.u, b.u);
+    // Past the old end the two guesses differ; both reach the same optimum.
+    s.set_horizon(0.2, 1.3).unwrap();
+    let c = s.solve_warm(&prev).unwrap();
+    let d = s.solve_warm_held(&prev).unwrap();
+    assert_eq!((c.status, d.status), (Status::Converged, Status::Converged));
+    assert!((c.cost - d.cost).abs() <= 1e-9 * c.cost.abs().max(1.0));
+}

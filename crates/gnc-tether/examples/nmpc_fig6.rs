@@ -5,7 +5,8 @@
 //! cargo run --release -p gnc-tether --example nmpc_fig6 -- [--rti] [--latest]
 //! ```
 //!
-//! Prints the update-time distribution, SQP iterations, failures and the final state.
+//! Prints the update-time distribution (with RTI: split into feedback and preparation), SQP
+//! iterations, failures and the final state.
 
 use gnc::control::nmpc::{IterationMode, Nmpc, NmpcSettings, UpdateStrategy};
 use gnc::dynamics::Dynamics;
@@ -35,12 +36,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let settings = NmpcSettings { sample_time: dt, t_crit: 4.0, mode, strategy, ..Default::default() };
     let mut nmpc = Nmpc::new(p.ocp()?, reference, lgl, SqpSettings::default(), settings)?;
     let (mut t, mut x) = (0.0, p.x0 + Vector4::from(WARM_PERTURBATION));
-    let (mut ms, mut iters) = (Vec::new(), Vec::new());
+    let (mut ms, mut iters, mut feedback, mut prepare) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     while t < p.tauf {
         let start = std::time::Instant::now();
         let r = nmpc.update(t, &x)?;
         ms.push(start.elapsed().as_secs_f64() * 1e3);
         iters.push(r.iterations);
+        feedback.push(r.solve_ms);
+        prepare.push(r.prepare_ms);
         let f = |s: f64, x: &Vector4<f64>| ClassicTether.f(s, x, &nmpc.control(s));
         let k1 = f(t, &x);
         let k2 = f(t + 0.5 * dt, &(x + k1 * (0.5 * dt)));
@@ -49,6 +52,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         x += (k1 + (k2 + k3) * 2.0 + k4) * (dt / 6.0);
         t += dt;
     }
+    let median = |v: &[f64]| {
+        let mut s = v.to_vec();
+        s.sort_by(f64::total_cmp);
+        s[s.len() / 2]
+    };
     let mut sorted = ms.clone();
     sorted.sort_by(f64::total_cmp);
     let q = |f: f64| sorted[((sorted.len() - 1) as f64 * f).round() as usize];
@@ -64,6 +72,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         q(0.99),
         q(1.0),
         ms.iter().sum::<f64>() * 1e-3
+    );
+    println!(
+        "of which solve (RTI: feedback) median {:.3} ms, RTI preparation of the next update median {:.3} ms",
+        median(&feedback),
+        median(&prepare)
     );
     println!("SQP iterations per update (0, 1, 2, 3, 4, ≥5): {hist:?}");
     println!("{:?}", nmpc.stats());

@@ -19,7 +19,10 @@
 //! few µs); the loop restarts from τ = 0 when it reaches τ = 10.
 //!
 //! - `nmpc.retrieval_update`: full convergence per update (target ≤ 0.8 ms).
-//! - `nmpc.retrieval_update_rti`: one real-time SQP iteration per update (target ≤ 0.15 ms).
+//! - `nmpc.retrieval_update_rti`: one real-time SQP iteration per update, its feedback phase
+//!   and the preparation of the next update together — all the CPU time of a sample, as
+//!   acados' 151 µs = 82 preparation + 69 feedback (target ≤ 0.15 ms). The feedback phase
+//!   alone (the compute delay) is printed by `examples/nmpc_fig6.rs --rti`.
 
 use crate::bench_ocp::WARM_PERTURBATION;
 use crate::estimation::{PlanarTensionReel, planar_process};

@@ -204,3 +204,30 @@ fn bad_settings_and_inputs_are_errors() {
         Err(gnc::control::nmpc::NmpcError::TimeReversed { .. })
     ));
 }
+
+#[test]
+fn real_time_iterations_are_prepared_one_update_ahead() {
+    for strategy in [UpdateStrategy::LatestInformation, UpdateStrategy::Prediction] {
+        let settings = NmpcSettings {
+            sample_time: 0.1,
+            strategy,
+            mode: IterationMode::RealTimeIteration,
+            t_crit: 4.0,
+            ..Default::default()
+        };
+        let mut nmpc = driver(settings, SqpSettings::default());
+        let (mut t, mut x) = (0.0, Vector4::new(THETA0, 0.0, 1.0, 0.0));
+        for i in 0..60 {
+            let r = nmpc.update(t, &x).unwrap();
+            assert_eq!(r.status, Some(Status::MaxIterations), "{strategy:?} {i}");
+            // Only the first update (no plan of its own yet) prepares and feeds back at once,
+            // across the switch to the soft, receding phase too.
+            assert_eq!(r.prepared, i > 0, "{strategy:?} {i}");
+            assert!(r.activation.is_some());
+            x = advance(&nmpc, t, &x, 0.1);
+            t += 0.1;
+        }
+        assert!(nmpc.is_soft());
+        assert_eq!(nmpc.stats().fallbacks, 0);
+    }
+}

@@ -73,3 +73,28 @@ fn the_held_warm_start_equals_the_plain_one_inside_the_old_horizon() {
     assert_eq!((c.status, d.status), (Status::Converged, Status::Converged));
     assert!((c.cost - d.cost).abs() <= 1e-9 * c.cost.abs().max(1.0));
 }
+
+#[test]
+fn one_real_time_iteration_solves_a_linear_quadratic_problem_for_the_measured_state() {
+    // Linear dynamics, quadratic cost: the prepared Newton step with the measured initial
+    // state taken in at feedback is the exact optimum for that state.
+    let mut s = solver();
+    let prev = s.solve_cold().unwrap();
+    s.set_horizon(0.2, 1.0).unwrap();
+    // Prepared for the expected state, fed back the measured one.
+    s.set_initial_state(&prev.state_at(0.2)).unwrap();
+    assert!(s.rti_prepare(&prev).unwrap());
+    let measured = prev.state_at(0.2) + Vector2::new(0.05, -0.1);
+    let rti = s.rti_feedback(&measured).unwrap();
+    assert_eq!(rti.status, Status::MaxIterations);
+    assert_eq!(rti.x[0], measured);
+    let exact = s.solve_cold().unwrap();
+    assert_eq!(exact.status, Status::Converged);
+    assert!((rti.cost - exact.cost).abs() <= 1e-9 * exact.cost, "{} vs {}", rti.cost, exact.cost);
+    for (a, b) in rti.u.iter().zip(&exact.u) {
+        assert!((a - b).amax() <= 1e-8 * exact.max_abs_u(), "{a} vs {b}");
+    }
+    assert!(rti.report.primal <= 1e-12);
+    // A feedback needs a preparation.
+    assert!(matches!(s.rti_feedback(&measured), Err(OcpError::InvalidSettings { field: "rti", .. })));
+}

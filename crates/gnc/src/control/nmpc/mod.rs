@@ -14,9 +14,10 @@
 //!    seed Fig. 4, eqs 65–66: the control stays continuous);
 //! 2. chooses the horizon: [start, t_f] (fixed final time) until t_crit, then the receding
 //!    [start, start + T] with T = t_f − t_crit;
-//! 3. re-solves warm ([`LglSolver::solve_warm`]) from the last accepted solution (the stored
-//!    reference solution the first time): to convergence, or one SQP iteration
-//!    ([`IterationMode::RealTimeIteration`]);
+//! 3. re-solves warm ([`LglSolver::solve_warm_held`]) from the last accepted solution (the
+//!    stored reference solution the first time): to convergence, or one SQP iteration
+//!    ([`IterationMode::RealTimeIteration`]) whose preparation ran after the previous update
+//!    and whose feedback phase takes in the new initial state;
 //! 4. accepts the solution as the next plan, in force from t_i + Δt_i (latest information;
 //!    Δt_i the compute delay, [`ComputeDelay`]) or from t_{i+1} (prediction; a solve longer than
 //!    a sample is an overrun and is discarded). A failed solve keeps the plan in force — the
@@ -126,6 +127,13 @@ pub struct UpdateReport {
     pub solve_ms: f64,
     /// The compute delay charged, in model time units.
     pub delay: f64,
+    /// Wall-clock time of the preparation of the next real-time iteration, done after this
+    /// update's plan was accepted (ms; 0 outside [`IterationMode::RealTimeIteration`]). Not
+    /// part of the compute delay: it runs while the plan is applied.
+    pub prepare_ms: f64,
+    /// This update's real-time iteration was prepared after the previous update (only its
+    /// feedback phase ran here, and only that counts in the compute delay).
+    pub prepared: bool,
     /// When the new plan takes over (`None`: the result was not used).
     pub activation: Option<f64>,
     /// The solve had soft terminal conditions.
@@ -149,6 +157,8 @@ pub struct Nmpc<M, C, P, const NX: usize, const NU: usize, const NG: usize> {
     warm: LglSolution<NX, NU>,
     plan: Plan<NX, NU>,
     pending: Option<(f64, Plan<NX, NU>)>,
+    /// A real-time iteration prepared for this plan start, on the soft (true) or hard solver.
+    prepared: Option<(f64, bool)>,
     soft_on: bool,
     consecutive: usize,
     last_t: f64,
@@ -204,10 +214,6 @@ where
         {
             return Err(NmpcError::NonFinite { what: "reference solution" });
         }
-        let mut sqp = sqp;
-        if settings.mode == IterationMode::RealTimeIteration {
-            sqp.max_iter = 1;
-        }
         let (tf, model) = (ocp.tf, ocp.model.clone());
         let horizon = if settings.t_crit.is_finite() { tf - settings.t_crit } else { tf - ocp.t0 };
         let soft_ocp = soften(&ocp, &settings);
@@ -231,6 +237,7 @@ where
             plan: Plan { solution: reference.clone() },
             warm: reference,
             pending: None,
+            prepared: None,
             soft_on: false,
             consecutive: 0,
             last_t: t0,
@@ -295,7 +302,7 @@ where
         if start >= self.settings.t_crit && !self.soft_on {
             self.go_soft(start, SoftReason::CriticalTime);
         }
-        let end = if start >= self.settings.t_crit { start + self.horizon } else { self.tf };
+        let end = self.horizon_end(start);
         let mut report = UpdateReport {
             t,
             plan_start: start,
@@ -305,6 +312,8 @@ where
             solve_ms: 0.0,
             delay: 0.0,
             activation: None,
+            prepare_ms: 0.0,
+            prepared: self.prepared == Some((start, self.soft_on)),
             soft: self.soft_on,
         };
         // The fixed-final-time phase has run out (no t_crit): hold the last plan.
@@ -312,7 +321,10 @@ where
             return Ok(report);
         }
         let clock = Instant::now();
-        let outcome = self.solve(start, end, &x0, u0.as_ref())?;
+        let outcome = match self.settings.mode {
+            IterationMode::FullConvergence => self.solve(start, end, &x0, u0.as_ref())?,
+            IterationMode::RealTimeIteration => self.solve_rti(start, end, &x0, u0.as_ref())?,
+        };
         report.solve_ms = clock.elapsed().as_secs_f64() * 1e3;
         report.delay = match self.settings.compute_delay {
             ComputeDelay::Fixed(d) => d,
@@ -327,6 +339,11 @@ where
             self.stats.sqp_iterations += sol.iterations;
         }
         self.accept(outcome, &mut report);
+        if self.settings.mode == IterationMode::RealTimeIteration && report.activation.is_some() {
+            let clock = Instant::now();
+            self.prepare_next(start + self.settings.sample_time);
+            report.prepare_ms = clock.elapsed().as_secs_f64() * 1e3;
+        }
         Ok(report)
     }
 
@@ -380,11 +397,71 @@ where
         }
     }
 
+    /// The horizon end for a plan starting at `start`: t_f until t_crit, then start + T.
+    fn horizon_end(&self, start: f64) -> f64 {
+        if start >= self.settings.t_crit { start + self.horizon } else { self.tf }
+    }
+
+    /// One real-time iteration on [start, end] from x0 (first control u0): the feedback phase
+    /// of the iteration prepared after the last update when it was prepared for this start
+    /// and terminal variant, else preparation and feedback now. `None`: the iteration failed.
+    fn solve_rti(
+        &mut self,
+        start: f64,
+        end: f64,
+        x0: &SVector<f64, NX>,
+        u0: Option<&SVector<f64, NU>>,
+    ) -> Result<Option<LglSolution<NX, NU>>, NmpcError> {
+        let ready = self.prepared.take() == Some((start, self.soft_on));
+        let s = if self.soft_on { &mut self.soft } else { &mut self.hard };
+        if !ready {
+            s.set_horizon(start, end)?;
+            s.set_initial_state(x0)?;
+            if u0.is_some() {
+                s.set_initial_control(u0)?;
+            }
+            match s.rti_prepare(&self.warm) {
+                Ok(true) => {}
+                Ok(false) | Err(OcpError::NonFinite { .. }) => return Ok(None),
+                Err(e) => return Err(e.into()),
+            }
+        } else if u0.is_some() {
+            // The first control enters at feedback like the state: a fixed component of w.
+            s.set_initial_control(u0)?;
+        }
+        match s.rti_feedback(x0) {
+            Ok(sol) => Ok(Some(sol)),
+            Err(OcpError::NonFinite { .. }) => Ok(None),
+            Err(e) => Err(e.into()),
+        }
+    }
+
+    /// Prepare the next real-time iteration for a plan starting at `start`, from the plan just
+    /// accepted: its state (and control) there as the expected initial values. A preparation
+    /// that fails leaves none (the next update prepares again).
+    fn prepare_next(&mut self, start: f64) {
+        let soft = self.soft_on || start >= self.settings.t_crit;
+        let end = self.horizon_end(start);
+        if !(end - start > 1e-9 * end.abs().max(1.0)) {
+            return;
+        }
+        let Some((_, plan)) = &self.pending else { return };
+        let x0 = plan.state(start);
+        let u0 = (self.settings.strategy == UpdateStrategy::Prediction)
+            .then(|| plan.control(start, self.settings.interpolation));
+        let s = if soft { &mut self.soft } else { &mut self.hard };
+        let ok = s.set_horizon(start, end).is_ok()
+            && s.set_initial_state(&x0).is_ok()
+            && (u0.is_none() || s.set_initial_control(u0.as_ref()).is_ok())
+            && matches!(s.rti_prepare(&self.warm), Ok(true));
+        self.prepared = ok.then_some((start, soft));
+    }
+
     /// Use a solve's result as the next plan, or count the failure and keep the plan in force.
     fn accept(&mut self, outcome: Option<LglSolution<NX, NU>>, report: &mut UpdateReport) {
         let usable = |s: &LglSolution<NX, NU>| match self.settings.mode {
             IterationMode::FullConvergence => s.status == Status::Converged,
-            IterationMode::RealTimeIteration => matches!(s.status, Status::Converged | Status::MaxIterations),
+            IterationMode::RealTimeIteration => s.status == Status::MaxIterations,
         };
         let Some(sol) = outcome.filter(|s| usable(s) && s.u.iter().all(|u| u.iter().all(|v| v.is_finite())))
         else {

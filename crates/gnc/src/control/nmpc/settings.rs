@@ -27,8 +27,14 @@ pub enum IterationMode {
     #[default]
     FullConvergence,
     /// Real-time iteration (Diehl's RTI, acados' `SQP_RTI`): one SQP iteration per update from
-    /// the previous plan shifted to the new horizon. Its result is used unless the iteration
-    /// itself fails (a numerical error, infeasible linearisation or non-finite values).
+    /// the previous plan shifted to the new horizon, in two phases
+    /// ([`crate::ocp::LglSolver::rti_prepare`], [`crate::ocp::LglSolver::rti_feedback`]): the
+    /// preparation (linearise, condense, reduced Hessian) runs right after an update, for the
+    /// next one, at the initial state and first control the new plan expects there; the
+    /// feedback, at the next update, takes in the measured or predicted state and the fixed
+    /// first control, solves the QP and takes the full step. Only the feedback counts in the
+    /// compute delay. Its result is used unless the iteration fails (a QP failure or
+    /// non-finite values).
     RealTimeIteration,
 }
 

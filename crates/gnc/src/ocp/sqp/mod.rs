@@ -53,12 +53,15 @@
 //! Jacobian and the full step), `hessian` (the reduced Hessian, its phase and its
 //! regularisation), `qp` and `qp_clarabel` (the elastic QP, its bound screening and its two
 //! backends), `globalisation` (merit function, penalty, line search, second-order correction,
-//! trust region) and `termination` (residuals, multipliers, convergence and infeasibility).
+//! trust region), `termination` (residuals, multipliers, convergence and infeasibility) and
+//! `rti` (one iteration split into preparation and feedback phases, [`SqpSolver::rti_prepare`],
+//! [`SqpSolver::rti_feedback`]).
 
 mod globalisation;
 mod hessian;
 mod qp;
 mod qp_clarabel;
+mod rti;
 pub mod settings;
 mod step;
 mod termination;
@@ -157,6 +160,8 @@ pub struct SqpSolver {
     pub stats: Vec<IterationStats>,
     have_duals: bool,
     warm: bool,
+    // A real-time iteration prepared and awaiting its feedback phase (`rti`).
+    rti_ready: bool,
     wlo: Vec<f64>,
     whi: Vec<f64>,
     glo: Vec<f64>,
@@ -298,6 +303,7 @@ impl SqpSolver {
             stats: Vec::new(),
             have_duals: false,
             warm: false,
+            rti_ready: false,
             wlo,
             whi,
             glo,

@@ -280,16 +280,49 @@ where
         }
     }
 
+    /// Real-time iteration, preparation phase: warm start from `prev` as
+    /// [`solve_warm_held`](Self::solve_warm_held) on the current horizon, with the initial
+    /// state set to its expected value, then linearise, condense and build the reduced Hessian
+    /// ([`SqpSolver::rti_prepare`]). `false`: the linearisation is unusable (no feedback
+    /// pending).
+    ///
+    /// # Errors
+    /// As [`SqpSolver::rti_prepare`].
+    pub fn rti_prepare(&mut self, prev: &LglSolution<NX, NU, NP>) -> Result<bool, OcpError> {
+        self.warm_start(prev, true);
+        self.sqp.rti_prepare(&mut self.tr)
+    }
+
+    /// Real-time iteration, feedback phase: fix the measured initial state `x0` and take the
+    /// prepared iteration's full step ([`SqpSolver::rti_feedback`]); the solution's `solve_ms`
+    /// is the feedback time alone.
+    ///
+    /// # Errors
+    /// No prepared iteration, a bad `x0` (as [`set_initial_state`](Self::set_initial_state)),
+    /// or non-finite values at the new point.
+    pub fn rti_feedback(&mut self, x0: &SVector<f64, NX>) -> Result<LglSolution<NX, NU, NP>, OcpError> {
+        let start = Instant::now();
+        self.set_initial_state(x0)?;
+        let report = self.sqp.rti_feedback(&mut self.tr)?;
+        let solve_ms = start.elapsed().as_secs_f64() * 1e3;
+        Ok(self.finish(report, solve_ms))
+    }
+
     fn run(&mut self) -> Result<LglSolution<NX, NU, NP>, OcpError> {
         let start = Instant::now();
         let report = self.sqp.solve(&mut self.tr)?;
         let solve_ms = start.elapsed().as_secs_f64() * 1e3;
+        Ok(self.finish(report, solve_ms))
+    }
+
+    /// The solution at the SQP's current point.
+    fn finish(&mut self, report: SqpReport, solve_ms: f64) -> LglSolution<NX, NU, NP> {
         // Node times at the solution's final time; the parameters it found.
         self.tr.sync(&self.sqp.w);
         let p = self.tr.node_p(&self.sqp.w);
         self.tr.p_now = p;
         let (x, u) = self.tr.unpack(&self.sqp.y, &self.sqp.w);
-        Ok(LglSolution {
+        LglSolution {
             status: report.status,
             cost: report.cost,
             iterations: report.iterations,
@@ -305,6 +338,6 @@ where
             mu: self.sqp.mu.clone(),
             nu: self.sqp.nu.clone(),
             bary: self.tr.lgl().bary_weights().to_vec(),
-        })
+        }
     }
 }

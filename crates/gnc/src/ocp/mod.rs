@@ -30,7 +30,7 @@
 //! through an orthonormal null-space basis (a condensed, well-scaled QP), QP subproblems solved
 //! in an elastic form (ℓ1-penalised slacks on every other constraint, so every QP is
 //! feasible and an infeasible problem is detected) by clarabel or by the dense Goldfarb–Idnani
-//! dual active-set solver of [`qp_dense`] ([`SqpSettings::qp_backend`]), bounds far from the iterate screened out
+//! dual active-set solver of [`dense::qp`] ([`SqpSettings::qp_backend`]), bounds far from the iterate screened out
 //! of the QP (and re-added when a step would cross them), an ℓ1 merit function with
 //! backtracking and a QP-based second-order correction, Hessian regularisation to positive
 //! definiteness with an adaptive proximal term, and termination on scaled primal, dual and
@@ -38,7 +38,14 @@
 //!
 //! Warm starts: [`LglSolver::solve_warm`] resamples a previous solution on the current nodes
 //! (after [`LglSolver::set_horizon`] / [`LglSolver::set_initial_state`]), starts from its
-//! final time and parameters, and reuses its multipliers.
+//! final time and parameters, and reuses its multipliers; [`LglSolver::solve_warm_held`] holds
+//! the end values past the previous horizon (a receding horizon). For predictive control,
+//! [`LglSolver::set_initial_control`] fixes the first control (continuity), and
+//! [`LglSolver::rti_prepare`] / [`LglSolver::rti_feedback`] run one real-time iteration in a
+//! preparation and a feedback phase ([`crate::control::nmpc`] drives all of these).
+//!
+//! The dense kernels (LU of J_y and its block elimination, the condensing's matrix products
+//! and Cholesky factorisation, the dense QP) live in [`dense`].
 //!
 //! ```
 //! use gnc::ocp::{Ocp, LglSolver, LglSettings, SqpSettings, Status, OcpCost};

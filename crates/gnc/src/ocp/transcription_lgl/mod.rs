@@ -1,5 +1,6 @@
-//! LGL pseudospectral transcription of an [`Ocp`] into a [`CondensedNlp`], integral form
-//! (default) or differential form, and the user-facing [`LglSolver`].
+//! LGL pseudospectral transcription of an [`Ocp`] into a
+//! [`CondensedNlp`](crate::ocp::CondensedNlp), integral form (default) or differential form,
+//! and the user-facing [`LglSolver`].
 //!
 //! Variables: x_k, u_k at the N+1 nodes, the final time t_f when it is free, and the static
 //! parameters p. The dependent variables y are x_1..x_N (node-major), the independent

@@ -126,6 +126,29 @@ enum Limit {
     FlipNew,
 }
 
+/// H n × n with n = g.len(), A m × n with m = b.len(), one kind per row.
+fn check_dims(
+    h: &DMatrix<f64>,
+    g: &[f64],
+    a: &DMatrix<f64>,
+    b: &[f64],
+    kinds: &[RowKind],
+) -> Result<(), OcpError> {
+    let (n, m) = (g.len(), b.len());
+    for (what, e, got) in [
+        ("H rows", n, h.nrows()),
+        ("H columns", n, h.ncols()),
+        ("A columns", n, a.ncols()),
+        ("A rows", m, a.nrows()),
+        ("row kinds", m, kinds.len()),
+    ] {
+        if e != got {
+            return Err(OcpError::Dimension { what, expected: e, got });
+        }
+    }
+    Ok(())
+}
+
 impl DenseQp {
     /// A solver for n variables.
     ///
@@ -211,19 +234,33 @@ impl DenseQp {
         b: &[f64],
         kinds: &[RowKind],
     ) -> Result<QpStatus, OcpError> {
-        let n = g.len();
-        let m = b.len();
-        for (what, e, got) in [
-            ("H rows", n, h.nrows()),
-            ("H columns", n, h.ncols()),
-            ("A columns", n, a.ncols()),
-            ("A rows", m, a.nrows()),
-            ("row kinds", m, kinds.len()),
-        ] {
-            if e != got {
-                return Err(OcpError::Dimension { what, expected: e, got });
+        check_dims(h, g, a, b, kinds)?;
+        self.reset(a, g.len(), b.len());
+        let finite = [h.as_slice(), g, a.as_slice(), b].into_iter().all(crate::ocp::all_finite)
+            && kinds.iter().all(|k| match *k {
+                RowKind::Elastic(rho) => rho.is_finite() && rho > 0.0,
+                _ => true,
+            });
+        if !finite || !self.factorize(h) {
+            self.x.fill(0.0);
+            return Ok(QpStatus::NotConvex);
+        }
+        self.unconstrained_minimum(g);
+        if let Some(status) = self.add_equalities(a, b, kinds) {
+            return Ok(status);
+        }
+        loop {
+            let Some(p) = self.most_violated(a, b, kinds) else {
+                return Ok(self.finish(QpStatus::Solved, kinds));
+            };
+            if let Some(status) = self.add_constraint(a, b, kinds, p) {
+                return Ok(status);
             }
         }
+    }
+
+    /// Size the workspace for n variables and m rows, nothing active, and the rows' norms.
+    fn reset(&mut self, a: &DMatrix<f64>, n: usize, m: usize) {
         self.resize(n);
         self.iterations = 0;
         self.mult.clear();
@@ -238,22 +275,20 @@ impl DenseQp {
         for i in 0..m {
             self.anorm.push((0..n).fold(0.0f64, |s, k| s.max(a[(i, k)].abs())));
         }
-        let finite = [h.as_slice(), g, a.as_slice(), b].into_iter().all(crate::ocp::all_finite)
-            && kinds.iter().all(|k| match *k {
-                RowKind::Elastic(rho) => rho.is_finite() && rho > 0.0,
-                _ => true,
-            });
-        if !finite || !self.factorize(h) {
-            self.x.fill(0.0);
-            return Ok(QpStatus::NotConvex);
-        }
-        // x = −H⁻¹g = −J Jᵀ g.
+    }
+
+    /// x = −H⁻¹g = −J Jᵀ g.
+    fn unconstrained_minimum(&mut self, g: &[f64]) {
+        let n = self.n;
         for k in 0..n {
             self.d[k] = (0..n).map(|i| self.j[(i, k)] * g[i]).sum();
         }
         self.x.gemv(-1.0, &self.j, &self.d, 0.0);
-        // Equalities first (never dropped).
-        for i in 0..m {
+    }
+
+    /// Add the equality rows (never dropped); `Some` when they are inconsistent.
+    fn add_equalities(&mut self, a: &DMatrix<f64>, b: &[f64], kinds: &[RowKind]) -> Option<QpStatus> {
+        for i in 0..b.len() {
             if kinds[i] != RowKind::Eq {
                 continue;
             }
@@ -265,7 +300,7 @@ impl DenseQp {
             if zn <= 1e-20 * dd {
                 // Dependent on the equalities already active: consistent or not.
                 if -s > self.tol(b, i, self.x.amax()) {
-                    return Ok(self.finish(QpStatus::Infeasible, kinds));
+                    return Some(self.finish(QpStatus::Infeasible, kinds));
                 }
                 continue;
             }
@@ -276,101 +311,121 @@ impl DenseQp {
             }
             self.add_active(i, t);
         }
+        None
+    }
+
+    /// The most violated inactive row (in its current orientation), violation scaled by
+    /// ‖a_i‖; `None` when every row is satisfied.
+    fn most_violated(&self, a: &DMatrix<f64>, b: &[f64], kinds: &[RowKind]) -> Option<usize> {
+        let mut p = None;
+        let mut worst = 0.0;
+        let xmax = self.x.amax();
+        for i in 0..b.len() {
+            if self.is_active[i] || kinds[i] == RowKind::Eq {
+                continue;
+            }
+            let s = self.slack(a, b, i);
+            if -s > self.tol(b, i, xmax) {
+                let v = -s / self.anorm[i].max(f64::MIN_POSITIVE);
+                if v > worst {
+                    worst = v;
+                    p = Some(i);
+                }
+            }
+        }
+        p
+    }
+
+    /// Make row p satisfied: Goldfarb–Idnani steps until it is added (or flipped), dropping
+    /// or flipping the active rows whose multipliers reach a bound. `Some` ends the solve.
+    fn add_constraint(
+        &mut self,
+        a: &DMatrix<f64>,
+        b: &[f64],
+        kinds: &[RowKind],
+        p: usize,
+    ) -> Option<QpStatus> {
+        let ub_p = match kinds[p] {
+            RowKind::Elastic(rho) => rho,
+            _ => f64::INFINITY,
+        };
+        let mut up = 0.0;
         loop {
-            // The most violated row (in its current orientation), violation scaled by ‖a_i‖.
-            let mut p = usize::MAX;
-            let mut worst = 0.0;
-            let xmax = self.x.amax();
-            for i in 0..m {
-                if self.is_active[i] || kinds[i] == RowKind::Eq {
-                    continue;
+            self.iterations += 1;
+            if self.iterations > self.settings.max_iter {
+                return Some(self.finish(QpStatus::MaxIterations, kinds));
+            }
+            self.set_np(a, p);
+            self.directions();
+            let s = self.slack(a, b, p);
+            let zn = self.z.dot(&self.np);
+            let dd = self.d.norm_squared();
+            let t2 = if zn > 1e-20 * dd { (-s / zn).max(0.0) } else { f64::INFINITY };
+            let (t, limit) = self.step_length(kinds, t2, ub_p - up);
+            if !t.is_finite() {
+                return Some(self.finish(QpStatus::Infeasible, kinds));
+            }
+            let t = t.max(0.0);
+            if t2.is_finite() {
+                self.x.axpy(t, &self.z, 1.0);
+            }
+            for (uk, rk) in self.u.iter_mut().zip(&self.rv) {
+                *uk -= t * rk;
+            }
+            up += t;
+            match limit {
+                Limit::Full => {
+                    self.add_active(p, up);
+                    return None;
                 }
-                let s = self.slack(a, b, i);
-                if -s > self.tol(b, i, xmax) {
-                    let v = -s / self.anorm[i].max(f64::MIN_POSITIVE);
-                    if v > worst {
-                        worst = v;
-                        p = i;
-                    }
+                Limit::FlipNew => {
+                    self.sigma[p] = -self.sigma[p];
+                    return None;
+                }
+                Limit::Drop(k) => {
+                    self.drop_active(k);
+                }
+                Limit::FlipActive(k) => {
+                    let row = self.active[k];
+                    self.drop_active(k);
+                    self.sigma[row] = -self.sigma[row];
                 }
             }
-            if p == usize::MAX {
-                return Ok(self.finish(QpStatus::Solved, kinds));
-            }
-            let ub_p = match kinds[p] {
-                RowKind::Elastic(rho) => rho,
-                _ => f64::INFINITY,
-            };
-            let mut up = 0.0;
-            loop {
-                self.iterations += 1;
-                if self.iterations > self.settings.max_iter {
-                    return Ok(self.finish(QpStatus::MaxIterations, kinds));
-                }
-                self.set_np(a, p);
-                self.directions();
-                let s = self.slack(a, b, p);
-                let zn = self.z.dot(&self.np);
-                let dd = self.d.norm_squared();
-                let t2 = if zn > 1e-20 * dd { (-s / zn).max(0.0) } else { f64::INFINITY };
-                let mut t = t2;
-                let mut limit = Limit::Full;
-                if ub_p - up < t {
-                    t = ub_p - up;
-                    limit = Limit::FlipNew;
-                }
-                for (k, &row) in self.active.iter().enumerate() {
-                    let rk = self.rv[k];
-                    match kinds[row] {
-                        RowKind::Eq => {}
-                        RowKind::Le => {
-                            if rk > 0.0 && self.u[k] / rk < t {
-                                t = self.u[k] / rk;
-                                limit = Limit::Drop(k);
-                            }
-                        }
-                        RowKind::Elastic(rho) => {
-                            if rk > 0.0 && self.u[k] / rk < t {
-                                t = self.u[k] / rk;
-                                limit = Limit::Drop(k);
-                            } else if rk < 0.0 && (rho - self.u[k]) / (-rk) < t {
-                                t = (rho - self.u[k]) / (-rk);
-                                limit = Limit::FlipActive(k);
-                            }
-                        }
+        }
+    }
+
+    /// The step length along the current direction: the full (primal) step t2, the new row's
+    /// multiplier reaching its bound (`room` left below it), or an active multiplier reaching
+    /// zero or its elastic bound — the smallest, and which one it was.
+    fn step_length(&self, kinds: &[RowKind], t2: f64, room: f64) -> (f64, Limit) {
+        let mut t = t2;
+        let mut limit = Limit::Full;
+        if room < t {
+            t = room;
+            limit = Limit::FlipNew;
+        }
+        for (k, &row) in self.active.iter().enumerate() {
+            let rk = self.rv[k];
+            match kinds[row] {
+                RowKind::Eq => {}
+                RowKind::Le => {
+                    if rk > 0.0 && self.u[k] / rk < t {
+                        t = self.u[k] / rk;
+                        limit = Limit::Drop(k);
                     }
                 }
-                if !t.is_finite() {
-                    return Ok(self.finish(QpStatus::Infeasible, kinds));
-                }
-                let t = t.max(0.0);
-                if t2.is_finite() {
-                    self.x.axpy(t, &self.z, 1.0);
-                }
-                for (uk, rk) in self.u.iter_mut().zip(&self.rv) {
-                    *uk -= t * rk;
-                }
-                up += t;
-                match limit {
-                    Limit::Full => {
-                        self.add_active(p, up);
-                        break;
-                    }
-                    Limit::FlipNew => {
-                        self.sigma[p] = -self.sigma[p];
-                        break;
-                    }
-                    Limit::Drop(k) => {
-                        self.drop_active(k);
-                    }
-                    Limit::FlipActive(k) => {
-                        let row = self.active[k];
-                        self.drop_active(k);
-                        self.sigma[row] = -self.sigma[row];
+                RowKind::Elastic(rho) => {
+                    if rk > 0.0 && self.u[k] / rk < t {
+                        t = self.u[k] / rk;
+                        limit = Limit::Drop(k);
+                    } else if rk < 0.0 && (rho - self.u[k]) / (-rk) < t {
+                        t = (rho - self.u[k]) / (-rk);
+                        limit = Limit::FlipActive(k);
                     }
                 }
             }
         }
+        (t, limit)
     }
 
     /// Row i's slack in its current orientation: σ_i(b_i − a_iᵀx) (≥ 0 when satisfied).

@@ -30,7 +30,7 @@
 //! through an orthonormal null-space basis (a condensed, well-scaled QP), QP subproblems solved
 //! in an elastic form (ℓ1-penalised slacks on every other constraint, so every QP is
 //! feasible and an infeasible problem is detected) by clarabel or by the dense Goldfarb–Idnani
-//! dual active-set solver of [`qp_dense`] ([`SqpSettings::qp_backend`]), bounds far from the iterate screened out
+//! dual active-set solver of [`dense::qp`] ([`SqpSettings::qp_backend`]), bounds far from the iterate screened out
 //! of the QP (and re-added when a step would cross them), an ℓ1 merit function with
 //! backtracking and a QP-based second-order correction, Hessian regularisation to positive
 //! definiteness with an adaptive proximal term, and termination on scaled primal, dual and
@@ -38,7 +38,14 @@
 //!
 //! Warm starts: [`LglSolver::solve_warm`] resamples a previous solution on the current nodes
 //! (after [`LglSolver::set_horizon`] / [`LglSolver::set_initial_state`]), starts from its
-//! final time and parameters, and reuses its multipliers.
+//! final time and parameters, and reuses its multipliers; [`LglSolver::solve_warm_held`] holds
+//! the end values past the previous horizon (a receding horizon). For predictive control,
+//! [`LglSolver::set_initial_control`] fixes the first control (continuity), and
+//! [`LglSolver::rti_prepare`] / [`LglSolver::rti_feedback`] run one real-time iteration in a
+//! preparation and a feedback phase ([`crate::control::nmpc`] drives all of these).
+//!
+//! The dense kernels (LU of J_y and its block elimination, the condensing's matrix products
+//! and Cholesky factorisation, the dense QP) live in [`dense`].
 //!
 //! ```
 //! use gnc::ocp::{Ocp, LglSolver, LglSettings, SqpSettings, Status, OcpCost};
@@ -117,15 +124,18 @@
 //! assert_eq!(*sol.t.last().unwrap(), sol.tf);
 //! ```
 
-pub mod dense_lu;
+pub mod dense;
 pub mod lgl;
 pub mod problem;
-pub mod qp_dense;
-mod schur_lu;
 pub mod sqp;
 pub mod transcription_lgl;
 
-pub use dense_lu::DenseLu;
+/// The dense LU of the dynamics Jacobian, at its former path (now [`dense::lu`]).
+pub use dense::lu as dense_lu;
+/// The dense active-set QP solver, at its former path (now [`dense::qp`]).
+pub use dense::qp as qp_dense;
+
+pub use dense::DenseLu;
 
 /// Every value finite. No early exit, so the loop vectorises: the solver checks whole
 /// matrices every iteration.
@@ -133,9 +143,9 @@ pub(crate) fn all_finite(v: &[f64]) -> bool {
     v.iter().fold(true, |ok, x| ok & x.is_finite())
 }
 
+pub use dense::{DenseQp, DenseQpSettings, QpStatus, RowKind};
 pub use problem::{NoPath, Ocp, OcpBuilder, OcpCost, ParametricDynamics, PathConstraints};
-pub use qp_dense::{DenseQp, DenseQpSettings, QpStatus, RowKind};
-pub use sqp::{CondensedNlp, IterationStats, QpBackend, SqpSettings, SqpSolver, Status};
+pub use sqp::{CondensedNlp, IterationStats, QpBackend, SqpReport, SqpSettings, SqpSolver, Status};
 pub use transcription_lgl::{Form, LglSettings, LglSolution, LglSolver, LglTranscription};
 
 /// Errors of the optimal-control layer: bad settings or problem data, non-finite values from a

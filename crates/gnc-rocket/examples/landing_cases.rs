@@ -6,10 +6,11 @@ use gnc_rocket::cases::{MAX_STEPS, benchmark_cases};
 use gnc_rocket::env::{Env, EnvConfig, RocketEnv, TimeLimit};
 use gnc_rocket::model::DesignModel;
 use gnc_rocket::verdict::{StrictVerdict, ThesisVerdict};
+use gnc_rocket::world::actuators::main_command_for;
 
 fn main() -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
     let cfg = EnvConfig::default();
-    let (full, lim) = (cfg.vehicle.main_thrust_n, cfg.vehicle.gimbal_limit_rad);
+    let (preset, vp) = (cfg.preset, cfg.vehicle.clone());
     let mut env = TimeLimit::new(RocketEnv::new(cfg)?, MAX_STEPS);
     let (mut thesis, mut strict) = (0, 0);
     for case in benchmark_cases() {
@@ -17,17 +18,15 @@ fn main() -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
         loop {
             let d = DesignModel::from_world(env.inner.world());
             let s = info.state;
-            let h = s[1] - 4.3; // centre of mass height above its resting height on the legs
+            let h = s[1] - 3.8; // centre of mass height above its resting height on the legs
             let vz_ref = -(0.6 * h).clamp(0.8, 15.0);
             let fe = d.mass_kg * (d.gravity_m_s2 + 3.0 * (vz_ref - s[3])) / s[4].cos().max(0.7);
             let theta_ref = (0.02 * s[0] + 0.08 * s[2]).clamp(-0.15, 0.15);
             let alpha = -9.0 * (s[4] - theta_ref) - 6.0 * s[5];
             let phi = d.inertia_kgm2 * alpha / (fe.max(50.0) * d.l1_m);
             let side = (-0.3 * s[0] - 0.8 * s[2]).clamp(-1.0, 1.0);
-            // After touchdown the engines are cut (thesis rule); centre the gimbal too, or its
-            // servo keeps rocking the vehicle on its legs.
-            let gimbal = if info.touchdown.is_some() { 0.0 } else { phi / lim };
-            let st = env.step(&[fe / full, side, gimbal])?;
+            // φ deflects the thrust towards body +x: the nozzle turns by −φ.
+            let st = env.step(&[main_command_for(preset, &vp, fe), side, -phi])?;
             info = st.info;
             if st.terminated || st.truncated {
                 break;

@@ -705,19 +705,21 @@ impl RocketWorld {
     /// Corners of a vehicle part's box in the world: the part's body pose, its box half-extents
     /// and the box centre in the part's frame.
     fn corners(&self, h: RigidBodyHandle, half: [f64; 2], centre: [f64; 2]) -> [[f64; 2]; 4] {
-        let p = self.pose_of(h);
+        let b = &self.bodies[h];
+        let (t, r) = (b.translation(), b.rotation());
+        let (c, s) = (f64::from(r.cos()), f64::from(r.sin()));
         [[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]].map(|[sx, sz]| {
-            let r = rotate(p.angle, [centre[0] + sx * half[0], centre[1] + sz * half[1]]);
-            [p.x + r[0], p.z + r[1]]
+            let p = [centre[0] + sx * half[0], centre[1] + sz * half[1]];
+            [f64::from(t.x) + c * p[0] - s * p[1], f64::from(t.y) + s * p[0] + c * p[1]]
         })
     }
 
     /// A point's clearance above the deck slab and above the sea floor, m: the deck's is its
     /// height above the deck surface when it lies over the deck (widened by `margin` each side)
-    /// and not below the slab, +∞ otherwise.
-    fn clearance(&self, q: [f64; 2], margin: f64) -> [f64; 2] {
-        let bp = self.barge_pose();
-        let u = rotate(-bp.angle, [q[0] - bp.x, q[1] - bp.z]);
+    /// and not below the slab, +∞ otherwise. `deck` is the barge's pose as (x, z, cos, sin).
+    fn clearance(&self, q: [f64; 2], margin: f64, deck: [f64; 4]) -> [f64; 2] {
+        let (dx, dz) = (q[0] - deck[0], q[1] - deck[1]);
+        let u = [deck[2] * dx + deck[3] * dz, -deck[3] * dx + deck[2] * dz];
         let over = u[0].abs() <= 0.5 * self.wp.deck_width_m() + margin && u[1] >= -(self.wp.deck_thickness_m + margin);
         let sx = self.wp.width_m / 33.0;
         let prof = &crate::params::SEA_PROFILE_M;
@@ -744,14 +746,17 @@ impl RocketWorld {
             self.corners(self.h.body, [0.5 * vp.body_width_m, 0.5 * vp.body_height_m], [0.0, 0.5 * vp.body_height_m]),
             self.corners(self.h.nozzle, [0.5 * vp.nozzle_width_m, 0.5 * vp.nozzle_length_m], [0.0, 0.5 * vp.nozzle_length_m]),
         ];
+        let b = &self.bodies[self.h.barge];
+        let (t, r) = (b.translation(), b.rotation());
+        let deck = [f64::from(t.x), f64::from(t.y), f64::from(r.cos()), f64::from(r.sin())];
         let mut hit = [[false; 2]; 4];
         let mut near = false;
         for (k, cs) in parts.iter().enumerate() {
             for q in cs {
-                let touch = self.clearance(*q, SKIN);
+                let touch = self.clearance(*q, SKIN, deck);
                 hit[k][0] |= touch[0] <= SKIN;
                 hit[k][1] |= touch[1] <= SKIN;
-                let c = self.clearance(*q, zone);
+                let c = self.clearance(*q, zone, deck);
                 near |= c[0] <= zone || c[1] <= zone;
             }
         }

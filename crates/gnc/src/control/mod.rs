@@ -1,6 +1,8 @@
 //! Control laws: PID ([`pid`]); LQR ([`lqr`], fixed sizes) on the algebraic Riccati solvers of
-//! [`riccati`]. Linear MPC and the real-time NMPC driver arrive with their issues.
+//! [`riccati`]; linear MPC on a condensed QP ([`mpc_linear`]). The real-time NMPC driver
+//! arrives with its issue.
 
 pub mod lqr;
+pub mod mpc_linear;
 pub mod pid;
 pub mod riccati;

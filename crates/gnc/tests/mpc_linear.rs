@@ -7,12 +7,13 @@ use gnc::control::mpc_linear::{
 use gnc::control::riccati::{dare, dlqr_gain};
 use nalgebra::{DMatrix, DVector};
 
-const SOLVERS: [MpcSolver; 2] = [MpcSolver::DenseActiveSet, MpcSolver::Clarabel];
+const SOLVERS: [MpcSolver; 3] =
+    [MpcSolver::CondensedActiveSet, MpcSolver::DenseActiveSet, MpcSolver::Clarabel];
 
 /// Tolerance on a plan: the active set is exact; the interior point stops at its 1e-8 gaps.
 fn tol(solver: MpcSolver) -> f64 {
     match solver {
-        MpcSolver::DenseActiveSet => 1e-8,
+        MpcSolver::CondensedActiveSet | MpcSolver::DenseActiveSet => 1e-8,
         MpcSolver::Clarabel => 1e-5,
     }
 }
@@ -195,8 +196,10 @@ fn active_input_bounds_are_respected_and_both_backends_agree() {
         assert!((plan[0] + 0.5).abs() < 1e-7, "the lower bound is active first: {}", plan[0]);
         plans.push(plan);
     }
-    let diff = plans[0].iter().zip(&plans[1]).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-    assert!(diff < 1e-5, "backends differ by {diff}");
+    for other in &plans[1..] {
+        let diff = plans[0].iter().zip(other).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        assert!(diff < 1e-5, "backends differ by {diff}");
+    }
 }
 
 #[test]
@@ -261,6 +264,7 @@ fn a_receding_horizon_run_reproduces_cold_solves() {
         model.x_max = DVector::from_vec(vec![f64::INFINITY, f64::INFINITY, f64::INFINITY, 2.0, 2.0, 2.0]);
         model.s = DMatrix::identity(3, 3) * 0.01;
         let set = settings(10, 10, solver);
+        let cold_set = LinearMpcSettings { warm_start: false, ..set.clone() };
         let hover = [0.0, 0.0, 9.81];
         let target = [1.0, 1.0, 1.0, 0.0, 0.0, 0.0];
         let mut mpc = LinearMpc::new(model.clone(), set.clone()).unwrap();
@@ -271,7 +275,7 @@ fn a_receding_horizon_run_reproduces_cold_solves() {
             let u_prev = mpc.plan()[..3].to_vec();
             assert_eq!(mpc.step(x.as_slice()).unwrap(), MpcStatus::Solved);
             if step % 20 == 0 {
-                let mut cold = LinearMpc::new(model.clone(), set.clone()).unwrap();
+                let mut cold = LinearMpc::new(model.clone(), cold_set.clone()).unwrap();
                 cold.set_reference_constant(&target).unwrap();
                 cold.set_input_reference(&hover).unwrap();
                 cold.set_previous_input(&u_prev).unwrap();

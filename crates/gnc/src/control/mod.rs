@@ -4,5 +4,6 @@
 
 pub mod lqr;
 pub mod mpc_linear;
+mod mpc_qp;
 pub mod pid;
 pub mod riccati;

@@ -25,8 +25,10 @@
 //! solves. [`LinearMpc::set_model`] replaces (A, B, c) for an LTV use (it rebuilds the
 //! matrices: O(N²) work).
 //!
-//! The QP backend is chosen by [`MpcSolver`]: the dense Goldfarb–Idnani active-set solver of
-//! [`crate::ocp::qp_dense`] (default), or clarabel (interior point, data updated in place).
+//! The QP backend is chosen by [`MpcSolver`]: a Goldfarb–Idnani dual active-set solver
+//! specialised for this QP (default: H factorised once, sparse rows, warm-started from the
+//! previous step's active set shifted one stage), the general dense Goldfarb–Idnani solver of
+//! [`crate::ocp::qp_dense`], or clarabel (interior point, data updated in place).
 //!
 //! A QP that fails (infeasible, iteration limit, numerical trouble) is not an error: the step
 //! returns [`MpcStatus::Fallback`], applies the previous plan shifted by one step (the last
@@ -58,6 +60,7 @@
 //! assert!(x.abs() < 1e-3 && v.abs() < 1e-3);
 //! ```
 
+use super::mpc_qp::{CondensedQp, CqpStatus, SparseRows};
 use crate::config::{InvalidField, check};
 use crate::ocp::{DenseQp, DenseQpSettings, QpStatus, RowKind};
 use clarabel::algebra::CscMatrix;
@@ -115,8 +118,12 @@ pub enum Terminal {
 /// The QP solver behind [`LinearMpc`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum MpcSolver {
-    /// Dense Goldfarb–Idnani active set ([`crate::ocp::qp_dense`]); exact active set, cold
-    /// start every step (default).
+    /// Goldfarb–Idnani dual active set specialised for the condensed MPC QP: the Hessian
+    /// factorised once, sparse rows, warm start from the previous active set shifted by one
+    /// stage (default; exact active set, the solution does not depend on the warm start).
+    CondensedActiveSet,
+    /// The general dense Goldfarb–Idnani solver of [`crate::ocp::qp_dense`]: refactorises H
+    /// and starts cold every step.
     DenseActiveSet,
     /// Clarabel interior point on the same condensed QP, data updated in place.
     Clarabel,
@@ -135,9 +142,12 @@ pub struct LinearMpcSettings {
     pub slack_linear: f64,
     /// Quadratic slack penalty ρ₂ (cost units per squared unit of violation, > 0; default 1e2).
     pub slack_quadratic: f64,
-    /// QP backend (default [`MpcSolver::DenseActiveSet`]).
+    /// QP backend (default [`MpcSolver::CondensedActiveSet`]).
     pub solver: MpcSolver,
-    /// QP iteration limit (active-set changes or interior-point iterations; default 200).
+    /// Warm-start the QP from the previous step's active set, shifted one stage (default true;
+    /// used by [`MpcSolver::CondensedActiveSet`] only: the other backends have no warm start).
+    pub warm_start: bool,
+    /// QP iteration limit (active-set changes or interior-point iterations; default 1000).
     pub qp_max_iter: usize,
 }
 
@@ -149,8 +159,9 @@ impl Default for LinearMpcSettings {
             terminal: Terminal::Penalty,
             slack_linear: 1e3,
             slack_quadratic: 1e2,
-            solver: MpcSolver::DenseActiveSet,
-            qp_max_iter: 200,
+            solver: MpcSolver::CondensedActiveSet,
+            warm_start: true,
+            qp_max_iter: 1000,
         }
     }
 }
@@ -303,7 +314,7 @@ pub enum QpFailure {
 }
 
 /// One row of the condensed constraints a·z ≤ b (or = b), for the per-step right-hand side.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 enum Row {
     /// x_N,i = r_N,i.
     Terminal(usize),
@@ -315,13 +326,41 @@ enum Row {
     XMax(usize, usize),
     /// −x_k,i − s ≤ −x_min,i.
     XMin(usize, usize),
-    /// −s ≤ 0.
-    Slack,
+    /// −s_j ≤ 0.
+    Slack(usize),
+}
+
+impl Row {
+    /// The same row one stage earlier (how the previous active set maps onto this step's QP);
+    /// the last stage's rows also stay (the held input, the horizon's end).
+    fn shifted(self, n: usize, m: usize) -> [Option<Row>; 2] {
+        match self {
+            Row::UMax(j, i) | Row::UMin(j, i) => {
+                let make = |j| if matches!(self, Row::UMax(..)) { Row::UMax(j, i) } else { Row::UMin(j, i) };
+                [(j >= 1).then(|| make(j - 1)), (j == m - 1).then_some(self)]
+            }
+            Row::XMax(k, i) | Row::XMin(k, i) => {
+                let make = |k| if matches!(self, Row::XMax(..)) { Row::XMax(k, i) } else { Row::XMin(k, i) };
+                [(k >= 2).then(|| make(k - 1)), (k == n).then_some(self)]
+            }
+            Row::Terminal(_) | Row::Slack(_) => [Some(self), None],
+        }
+    }
 }
 
 enum Backend {
+    Condensed(Box<CondensedBackend>),
     Dense(Box<DenseQp>),
     Clarabel(Box<ClarabelQp>),
+}
+
+/// The specialised active-set solver, its sparse rows and the warm-start bookkeeping.
+struct CondensedBackend {
+    qp: CondensedQp,
+    rows: SparseRows,
+    /// For each row, the rows it maps to one step later (at most two).
+    shift: Vec<[usize; 2]>,
+    warm: Vec<usize>,
 }
 
 /// Clarabel on the condensed QP: pattern fixed at construction, values updated in place.
@@ -423,22 +462,18 @@ impl LinearMpc {
                 }
             }
         }
-        rows.extend(std::iter::repeat_n(Row::Slack, soft.len()));
+        rows.extend((0..soft.len()).map(Row::Slack));
         let kinds = rows
             .iter()
             .map(|r| if matches!(r, Row::Terminal(_)) { RowKind::Eq } else { RowKind::Le })
             .collect();
         let nrows = rows.len();
-        let backend = match settings.solver {
-            MpcSolver::DenseActiveSet => Backend::Dense(Box::new(
-                DenseQp::new(nz, DenseQpSettings { max_iter: settings.qp_max_iter, ..Default::default() })
-                    .map_err(|e| MpcError::Qp(e.to_string()))?,
-            )),
-            // Created by `rebuild` once the matrices exist.
-            MpcSolver::Clarabel => Backend::Dense(Box::new(
-                DenseQp::new(0, DenseQpSettings::default()).map_err(|e| MpcError::Qp(e.to_string()))?,
-            )),
-        };
+        // Clarabel and the condensed solver are created by `rebuild` once the matrices exist.
+        let size = if settings.solver == MpcSolver::DenseActiveSet { nz } else { 0 };
+        let backend = Backend::Dense(Box::new(
+            DenseQp::new(size, DenseQpSettings { max_iter: settings.qp_max_iter, ..Default::default() })
+                .map_err(|e| MpcError::Qp(e.to_string()))?,
+        ));
         let mut mpc = Self {
             nx,
             nu,
@@ -596,23 +631,64 @@ impl LinearMpc {
                     let s = self.soft.iter().position(|&q| q == i).expect("soft component");
                     self.ain[(ri, mu + s)] = -1.0;
                 }
-                Row::Slack => {}
+                Row::Slack(s) => self.ain[(ri, mu + s)] = -1.0,
             }
         }
-        // Slack rows: −s_j ≤ 0, in order.
-        let first_slack = self.rows.len() - self.soft.len();
-        for s in 0..self.soft.len() {
-            self.ain[(first_slack + s, mu + s)] = -1.0;
+        match self.settings.solver {
+            MpcSolver::Clarabel => self.setup_clarabel()?,
+            MpcSolver::CondensedActiveSet => self.setup_condensed()?,
+            MpcSolver::DenseActiveSet => {}
         }
-        if self.settings.solver == MpcSolver::Clarabel {
-            self.setup_clarabel()?;
+        Ok(())
+    }
+
+    /// A row's structural pattern: a state row at stage k sees the moves of stages < k
+    /// (whatever their values, so an LTV update keeps the pattern); other rows their nonzeros.
+    fn row_pattern(&self, ri: usize) -> impl Iterator<Item = usize> + '_ {
+        let (n, m, nu) = (self.settings.horizon, self.settings.control_horizon, self.nu);
+        let seen = match self.rows[ri] {
+            Row::Terminal(_) => n.min(m) * nu,
+            Row::XMax(k, _) | Row::XMin(k, _) => k.min(m) * nu,
+            _ => 0,
+        };
+        (0..self.nz).filter(move |&c| c < seen || self.ain[(ri, c)] != 0.0)
+    }
+
+    fn setup_condensed(&mut self) -> Result<(), MpcError> {
+        let mut rows = SparseRows::default();
+        rows.ptr.push(0);
+        for ri in 0..self.rows.len() {
+            for c in self.row_pattern(ri) {
+                rows.col.push(c);
+                rows.val.push(self.ain[(ri, c)]);
+            }
+            rows.ptr.push(rows.col.len());
         }
+        let (n, m) = (self.settings.horizon, self.settings.control_horizon);
+        let index: std::collections::HashMap<Row, usize> =
+            self.rows.iter().enumerate().map(|(i, r)| (*r, i)).collect();
+        let shift = self
+            .rows
+            .iter()
+            .map(|r| {
+                let [a, b] = r.shifted(n, m);
+                let pick = |x: Option<Row>| x.and_then(|x| index.get(&x).copied()).unwrap_or(usize::MAX);
+                [pick(a), pick(b)]
+            })
+            .collect();
+        let mut qp = CondensedQp::new(self.nz, self.rows.len(), self.settings.qp_max_iter);
+        if !qp.set_hessian(&self.h) {
+            return Err(MpcError::NotConvex);
+        }
+        qp.set_rows(&rows);
+        let warm = Vec::with_capacity(2 * self.rows.len());
+        self.backend = Backend::Condensed(Box::new(CondensedBackend { qp, rows, shift, warm }));
         Ok(())
     }
 
     fn setup_clarabel(&mut self) -> Result<(), MpcError> {
         let nz = self.nz;
-        let (n, m) = (self.settings.horizon, self.settings.control_horizon);
+        let m = self.settings.control_horizon;
         let nu = self.nu;
         let mut p_vals = Vec::with_capacity(nz * (nz + 1) / 2);
         let mut colptr = vec![0usize; nz + 1];
@@ -627,20 +703,9 @@ impl LinearMpc {
             }
             colptr[j + 1] = rowval.len();
         }
-        // A's structural pattern: a state row at stage k sees the moves of stages < k (whatever
-        // their values, so an LTV update keeps the pattern); other rows their nonzeros.
         let mut a_pattern = Vec::new();
-        for (ri, row) in self.rows.iter().enumerate() {
-            let seen = match *row {
-                Row::Terminal(_) => n.min(m) * nu,
-                Row::XMax(k, _) | Row::XMin(k, _) => k.min(m) * nu,
-                _ => 0,
-            };
-            for c in 0..nz {
-                if c < seen || self.ain[(ri, c)] != 0.0 {
-                    a_pattern.push((ri, c));
-                }
-            }
+        for ri in 0..self.rows.len() {
+            a_pattern.extend(self.row_pattern(ri).map(|c| (ri, c)));
         }
         a_pattern.sort_by_key(|&(r, c)| (c, r));
         a_pattern.dedup();
@@ -806,7 +871,7 @@ impl LinearMpc {
                 Row::UMin(_, i) => -self.model.u_min[i],
                 Row::XMax(k, i) => self.model.x_max[i] - self.free[(k - 1) * nx + i],
                 Row::XMin(k, i) => self.free[(k - 1) * nx + i] - self.model.x_min[i],
-                Row::Slack => 0.0,
+                Row::Slack(_) => 0.0,
             };
         }
         let outcome = self.solve_qp()?;
@@ -826,6 +891,28 @@ impl LinearMpc {
     fn solve_qp(&mut self) -> Result<Option<QpFailure>, MpcError> {
         let mu = self.settings.control_horizon * self.nu;
         match &mut self.backend {
+            Backend::Condensed(cb) => {
+                if !self.settings.warm_start {
+                    cb.warm.clear();
+                }
+                let st = cb.qp.solve(&self.gvec, &cb.rows, &self.bvec, self.n_eq, &cb.warm);
+                self.qp_iterations = cb.qp.iterations();
+                cb.warm.clear();
+                match st {
+                    CqpStatus::Solved => {
+                        let x = cb.qp.x();
+                        self.plan.copy_from_slice(&x[..mu]);
+                        self.slack.copy_from_slice(&x[mu..]);
+                        self.has_plan = true;
+                        for &a in cb.qp.active() {
+                            cb.warm.extend(cb.shift[a].iter().copied().filter(|&t| t != usize::MAX));
+                        }
+                        Ok(None)
+                    }
+                    CqpStatus::Infeasible => Ok(Some(QpFailure::Infeasible)),
+                    CqpStatus::MaxIterations => Ok(Some(QpFailure::MaxIterations)),
+                }
+            }
             Backend::Dense(qp) => {
                 let st = qp
                     .solve(&self.h, self.gvec.as_slice(), &self.ain, &self.bvec, &self.kinds)

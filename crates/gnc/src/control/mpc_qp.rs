@@ -1,0 +1,332 @@
+//! The condensed MPC QP solver: a Goldfarb–Idnani dual active-set method like
+//! [`crate::ocp::qp_dense`], specialised for MPC where the Hessian is fixed and the rows are
+//! sparse:
+//!
+//! - H = LLᵀ is factorised once ([`CondensedQp::set_hessian`]) and J₀ = L⁻ᵀ kept, so a solve
+//!   starts from a copy of J₀ (O(n²)) instead of an O(n³) factorisation;
+//! - rows are stored sparse (CSR): a bound row costs O(1) to evaluate and O(n) to add;
+//! - a warm start is a list of rows (the previous step's active set, shifted) that are added
+//!   first, before the most-violated-row scan. GI reaches the same unique optimum from any
+//!   order of additions (each keeps the iterate optimal on its active set, dual feasible), so a
+//!   warm start changes the cost, never the solution.
+//!
+//! minimise ½xᵀHx + gᵀx subject to a_iᵀx = b_i (the first `n_eq` rows) and a_iᵀx ≤ b_i.
+//!
+//! Until `qp_dense` offers a pre-factorised Hessian, sparse rows and a warm start, this is
+//! its MPC variant (crate-private).
+
+use nalgebra::{DMatrix, DVector};
+
+/// How a solve ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum CqpStatus {
+    Solved,
+    Infeasible,
+    MaxIterations,
+}
+
+/// Constraint rows in compressed sparse row form.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct SparseRows {
+    pub(crate) ptr: Vec<usize>,
+    pub(crate) col: Vec<usize>,
+    pub(crate) val: Vec<f64>,
+}
+
+impl SparseRows {
+    fn dot(&self, i: usize, x: &DVector<f64>) -> f64 {
+        (self.ptr[i]..self.ptr[i + 1]).map(|k| self.val[k] * x[self.col[k]]).sum()
+    }
+    fn rows(&self) -> usize {
+        self.ptr.len().saturating_sub(1)
+    }
+}
+
+/// Solver state and workspaces, sized once.
+#[derive(Clone, Debug)]
+pub(crate) struct CondensedQp {
+    n: usize,
+    j0: DMatrix<f64>,
+    j: DMatrix<f64>,
+    r: DMatrix<f64>,
+    x: DVector<f64>,
+    d: DVector<f64>,
+    z: DVector<f64>,
+    rv: Vec<f64>,
+    active: Vec<usize>,
+    u: Vec<f64>,
+    is_active: Vec<bool>,
+    anorm: Vec<f64>,
+    iterations: usize,
+    max_iter: usize,
+    feas_tol: f64,
+}
+
+impl CondensedQp {
+    /// Workspaces for n variables and m rows.
+    pub(crate) fn new(n: usize, m: usize, max_iter: usize) -> Self {
+        Self {
+            n,
+            j0: DMatrix::zeros(n, n),
+            j: DMatrix::zeros(n, n),
+            r: DMatrix::zeros(n, n),
+            x: DVector::zeros(n),
+            d: DVector::zeros(n),
+            z: DVector::zeros(n),
+            rv: Vec::with_capacity(n),
+            active: Vec::with_capacity(n),
+            u: Vec::with_capacity(n),
+            is_active: vec![false; m],
+            anorm: vec![0.0; m],
+            iterations: 0,
+            max_iter,
+            feas_tol: 1e-12,
+        }
+    }
+
+    /// Factorise H (n × n, symmetric positive definite) once; false if it is not.
+    pub(crate) fn set_hessian(&mut self, h: &DMatrix<f64>) -> bool {
+        let Some(chol) = h.clone().cholesky() else { return false };
+        let l = chol.l();
+        // J₀ = L⁻ᵀ: solve Lᵀ J₀ = I.
+        let mut j0 = DMatrix::identity(self.n, self.n);
+        if !l.transpose().solve_upper_triangular_mut(&mut j0) {
+            return false;
+        }
+        self.j0 = j0;
+        true
+    }
+
+    /// Row norms ‖a_i‖∞ for the scaled violation; call after the rows change.
+    pub(crate) fn set_rows(&mut self, rows: &SparseRows) {
+        for i in 0..rows.rows() {
+            self.anorm[i] = (rows.ptr[i]..rows.ptr[i + 1]).fold(0.0f64, |s, k| s.max(rows.val[k].abs()));
+        }
+    }
+
+    pub(crate) fn x(&self) -> &[f64] {
+        self.x.as_slice()
+    }
+
+    pub(crate) fn active(&self) -> &[usize] {
+        &self.active
+    }
+
+    pub(crate) fn iterations(&self) -> usize {
+        self.iterations
+    }
+
+    fn violation_tol(&self, b: &[f64], i: usize, xmax: f64) -> f64 {
+        self.feas_tol * 1.0f64.max(b[i].abs()).max(self.anorm[i] * xmax)
+    }
+
+    /// Solve; `warm` lists rows to try first (any order, duplicates and equalities ignored).
+    pub(crate) fn solve(
+        &mut self,
+        g: &DVector<f64>,
+        rows: &SparseRows,
+        b: &[f64],
+        n_eq: usize,
+        warm: &[usize],
+    ) -> CqpStatus {
+        let m = rows.rows();
+        self.iterations = 0;
+        self.active.clear();
+        self.u.clear();
+        self.is_active[..m].fill(false);
+        self.j.copy_from(&self.j0);
+        self.r.fill(0.0);
+        // x = −J Jᵀ g.
+        self.d.gemv_tr(1.0, &self.j, g, 0.0);
+        self.x.gemv(-1.0, &self.j, &self.d, 0.0);
+        for i in 0..n_eq {
+            self.directions(rows, i);
+            let s = b[i] - rows.dot(i, &self.x);
+            let zn = self.zn(rows, i);
+            if zn <= 1e-20 * self.d.norm_squared() {
+                if s.abs() > self.violation_tol(b, i, self.x.amax()) {
+                    return CqpStatus::Infeasible;
+                }
+                continue;
+            }
+            // n_p = −a_p: the step t z moves a_pᵀx by −t·zn; t = −s/zn reaches the row.
+            let t = -s / zn;
+            self.x.axpy(t, &self.z, 1.0);
+            for (uk, rk) in self.u.iter_mut().zip(&self.rv) {
+                *uk -= t * rk;
+            }
+            self.add_active(i, t);
+        }
+        let mut w = 0;
+        loop {
+            // Next row: from the warm list while it lasts, then the most violated (scaled).
+            let mut p = usize::MAX;
+            let xmax = self.x.amax();
+            while w < warm.len() && p == usize::MAX {
+                let i = warm[w];
+                w += 1;
+                if i >= n_eq
+                    && i < m
+                    && !self.is_active[i]
+                    && b[i] - rows.dot(i, &self.x) < -self.violation_tol(b, i, xmax)
+                {
+                    p = i;
+                }
+            }
+            if p == usize::MAX {
+                let mut worst = 0.0;
+                for i in n_eq..m {
+                    if self.is_active[i] {
+                        continue;
+                    }
+                    let s = b[i] - rows.dot(i, &self.x);
+                    if -s > self.violation_tol(b, i, xmax) {
+                        let v = -s / self.anorm[i].max(f64::MIN_POSITIVE);
+                        if v > worst {
+                            worst = v;
+                            p = i;
+                        }
+                    }
+                }
+            }
+            if p == usize::MAX {
+                return CqpStatus::Solved;
+            }
+            let mut up = 0.0;
+            loop {
+                self.iterations += 1;
+                if self.iterations > self.max_iter {
+                    return CqpStatus::MaxIterations;
+                }
+                self.directions(rows, p);
+                let s = b[p] - rows.dot(p, &self.x);
+                let zn = self.zn(rows, p);
+                let t2 = if zn > 1e-20 * self.d.norm_squared() { (-s / zn).max(0.0) } else { f64::INFINITY };
+                let (mut t, mut drop) = (t2, None);
+                for (k, &row) in self.active.iter().enumerate() {
+                    let rk = self.rv[k];
+                    if row >= n_eq && rk > 0.0 && self.u[k] / rk < t {
+                        t = self.u[k] / rk;
+                        drop = Some(k);
+                    }
+                }
+                if !t.is_finite() {
+                    return CqpStatus::Infeasible;
+                }
+                if t2.is_finite() {
+                    self.x.axpy(t, &self.z, 1.0);
+                }
+                for (uk, rk) in self.u.iter_mut().zip(&self.rv) {
+                    *uk -= t * rk;
+                }
+                up += t;
+                match drop {
+                    None => {
+                        self.add_active(p, up);
+                        break;
+                    }
+                    Some(k) => self.drop_active(k),
+                }
+            }
+        }
+    }
+
+    /// zᵀn_p with n_p = −a_p.
+    fn zn(&self, rows: &SparseRows, p: usize) -> f64 {
+        -(rows.ptr[p]..rows.ptr[p + 1]).map(|k| rows.val[k] * self.z[rows.col[k]]).sum::<f64>()
+    }
+
+    /// d = Jᵀn_p (n_p = −a_p, sparse), the primal step z = J₂d₂ and the dual step r = R⁻¹d₁.
+    fn directions(&mut self, rows: &SparseRows, p: usize) {
+        let (n, q) = (self.n, self.active.len());
+        self.d.fill(0.0);
+        for k in rows.ptr[p]..rows.ptr[p + 1] {
+            let (c, v) = (rows.col[k], -rows.val[k]);
+            for i in 0..n {
+                self.d[i] += self.j[(c, i)] * v;
+            }
+        }
+        self.z.fill(0.0);
+        for c in q..n {
+            let dc = self.d[c];
+            if dc != 0.0 {
+                for k in 0..n {
+                    self.z[k] += self.j[(k, c)] * dc;
+                }
+            }
+        }
+        self.rv.clear();
+        self.rv.resize(q, 0.0);
+        for i in (0..q).rev() {
+            let mut s = self.d[i];
+            for c in i + 1..q {
+                s -= self.r[(i, c)] * self.rv[c];
+            }
+            self.rv[i] = s / self.r[(i, i)];
+        }
+    }
+
+    /// Add row p with multiplier u: Givens rotations zero d below position q.
+    fn add_active(&mut self, p: usize, u: f64) {
+        let (n, q) = (self.n, self.active.len());
+        for c in (q + 1..n).rev() {
+            let (cc, ss) = (self.d[c - 1], self.d[c]);
+            let hyp = cc.hypot(ss);
+            if hyp == 0.0 {
+                continue;
+            }
+            let (cc, ss) = (cc / hyp, ss / hyp);
+            self.d[c - 1] = hyp;
+            self.d[c] = 0.0;
+            for k in 0..n {
+                let (t1, t2) = (self.j[(k, c - 1)], self.j[(k, c)]);
+                self.j[(k, c - 1)] = cc * t1 + ss * t2;
+                self.j[(k, c)] = ss * t1 - cc * t2;
+            }
+        }
+        for i in 0..=q {
+            self.r[(i, q)] = self.d[i];
+        }
+        self.active.push(p);
+        self.u.push(u);
+        self.is_active[p] = true;
+    }
+
+    /// Remove the k-th active row; Givens rotations restore R's triangle.
+    fn drop_active(&mut self, k: usize) {
+        let n = self.n;
+        let q = self.active.len();
+        let row = self.active.remove(k);
+        self.u.remove(k);
+        self.is_active[row] = false;
+        for c in k..q - 1 {
+            for i in 0..n {
+                self.r[(i, c)] = self.r[(i, c + 1)];
+            }
+        }
+        for i in 0..n {
+            self.r[(i, q - 1)] = 0.0;
+        }
+        let q = q - 1;
+        for c in k..q {
+            let (cc, ss) = (self.r[(c, c)], self.r[(c + 1, c)]);
+            let hyp = cc.hypot(ss);
+            if hyp == 0.0 {
+                continue;
+            }
+            let (cc, ss) = (cc / hyp, ss / hyp);
+            self.r[(c, c)] = hyp;
+            self.r[(c + 1, c)] = 0.0;
+            for col in c + 1..q {
+                let (t1, t2) = (self.r[(c, col)], self.r[(c + 1, col)]);
+                self.r[(c, col)] = cc * t1 + ss * t2;
+                self.r[(c + 1, col)] = ss * t1 - cc * t2;
+            }
+            for i in 0..n {
+                let (t1, t2) = (self.j[(i, c)], self.j[(i, c + 1)]);
+                self.j[(i, c)] = cc * t1 + ss * t2;
+                self.j[(i, c + 1)] = ss * t1 - cc * t2;
+            }
+        }
+    }
+}

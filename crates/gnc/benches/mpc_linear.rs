@@ -85,7 +85,31 @@ fn benches(c: &mut Criterion) {
                     mpc.step(black_box(&states[i])).expect("step")
                 })
             });
-            eprintln!("{name} h{n}: {} fallbacks, QP size {:?}", mpc.fallbacks(), mpc.qp_size());
+            // Per-step distribution over the run (criterion's figure is a mean over states).
+            let mut per_step = Vec::with_capacity(10 * states.len());
+            let mut its = Vec::with_capacity(10 * states.len());
+            for _ in 0..10 {
+                for x in &states {
+                    let t0 = std::time::Instant::now();
+                    black_box(mpc.step(black_box(x)).expect("step"));
+                    per_step.push(t0.elapsed().as_secs_f64() * 1e6);
+                    its.push(mpc.qp_iterations());
+                }
+            }
+            per_step.sort_by(f64::total_cmp);
+            its.sort_unstable();
+            let q = |p: f64| per_step[((per_step.len() - 1) as f64 * p) as usize];
+            eprintln!(
+                "{name} h{n}: per step median {:.1} µs, p90 {:.1}, p99 {:.1}, max {:.1}; QP iterations median {}, max {}; {} fallbacks; QP size {:?}",
+                q(0.5),
+                q(0.9),
+                q(0.99),
+                q(1.0),
+                its[its.len() / 2],
+                its[its.len() - 1],
+                mpc.fallbacks(),
+                mpc.qp_size()
+            );
         }
     }
 }

@@ -256,37 +256,50 @@ fn terminal_equality_is_met_and_failure_falls_back_on_the_shifted_plan() {
 #[test]
 fn a_receding_horizon_run_reproduces_cold_solves() {
     // Whatever the controller carries from step to step (warm start, previous plan) must not
-    // change the solution: each step equals a fresh controller's cold solve at the same state.
+    // change the solution: each step equals a fresh controller's cold solve (warm start off)
+    // at the same state. The run starts far off, so input bounds and the soft velocity bounds
+    // are active over much of the horizon early on.
     for solver in SOLVERS {
-        let mut model = six_by_three();
-        model.u_min = DVector::from_element(3, -20.0);
-        model.u_max = DVector::from_element(3, 20.0);
-        model.x_max = DVector::from_vec(vec![f64::INFINITY, f64::INFINITY, f64::INFINITY, 2.0, 2.0, 2.0]);
-        model.s = DMatrix::identity(3, 3) * 0.01;
-        let set = settings(10, 10, solver);
-        let cold_set = LinearMpcSettings { warm_start: false, ..set.clone() };
-        let hover = [0.0, 0.0, 9.81];
-        let target = [1.0, 1.0, 1.0, 0.0, 0.0, 0.0];
-        let mut mpc = LinearMpc::new(model.clone(), set.clone()).unwrap();
-        mpc.set_reference_constant(&target).unwrap();
-        mpc.set_input_reference(&hover).unwrap();
-        let mut x = DVector::from_vec(vec![-2.0, 0.0, 3.0, 0.0, 1.0, 0.0]);
-        for step in 0..600 {
-            let u_prev = mpc.plan()[..3].to_vec();
-            assert_eq!(mpc.step(x.as_slice()).unwrap(), MpcStatus::Solved);
-            if step % 20 == 0 {
-                let mut cold = LinearMpc::new(model.clone(), cold_set.clone()).unwrap();
-                cold.set_reference_constant(&target).unwrap();
-                cold.set_input_reference(&hover).unwrap();
-                cold.set_previous_input(&u_prev).unwrap();
-                cold.step(x.as_slice()).unwrap();
-                let diff = mpc.plan().iter().zip(cold.plan()).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-                assert!(diff < 1e2 * tol(solver), "{solver:?} step {step}: {diff}");
+        // Clarabel at N = 30 takes ~10 ms a step: N = 10 covers it.
+        let horizons: &[usize] = if solver == MpcSolver::Clarabel { &[10] } else { &[10, 30] };
+        for &n in horizons {
+            let mut model = six_by_three();
+            model.u_min = DVector::from_vec(vec![-15.0, -15.0, 0.0]);
+            model.u_max = DVector::from_vec(vec![15.0, 15.0, 25.0]);
+            model.x_max = DVector::from_vec(vec![f64::INFINITY, f64::INFINITY, f64::INFINITY, 2.0, 2.0, 3.0]);
+            model.x_min = -model.x_max.clone();
+            model.s = DMatrix::identity(3, 3) * 0.01;
+            let set = settings(n, n, solver);
+            let cold_set = LinearMpcSettings { warm_start: false, ..set.clone() };
+            let hover = [0.0, 0.0, 9.81];
+            let target = [1.0, 1.0, 1.0, 0.0, 0.0, 0.0];
+            let mut mpc = LinearMpc::new(model.clone(), set.clone()).unwrap();
+            mpc.set_reference_constant(&target).unwrap();
+            mpc.set_input_reference(&hover).unwrap();
+            let mut x = DVector::from_vec(vec![-4.0, 3.0, 6.0, 0.0, 1.5, -2.0]);
+            let mut saturated_steps = 0;
+            for step in 0..600 {
+                let u_prev = mpc.plan()[..3].to_vec();
+                assert_eq!(mpc.step(x.as_slice()).unwrap(), MpcStatus::Solved);
+                if mpc.plan().iter().any(|u| u.abs() > 15.0 - 1e-6) {
+                    saturated_steps += 1;
+                }
+                if step % 10 == 0 {
+                    let mut cold = LinearMpc::new(model.clone(), cold_set.clone()).unwrap();
+                    cold.set_reference_constant(&target).unwrap();
+                    cold.set_input_reference(&hover).unwrap();
+                    cold.set_previous_input(&u_prev).unwrap();
+                    cold.step(x.as_slice()).unwrap();
+                    let diff =
+                        mpc.plan().iter().zip(cold.plan()).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+                    assert!(diff < 1e2 * tol(solver), "{solver:?} N = {n} step {step}: {diff}");
+                }
+                let u = DVector::from_column_slice(mpc.input());
+                x = &model.a * &x + &model.b * &u + &model.c;
             }
-            let u = DVector::from_column_slice(mpc.input());
-            x = &model.a * &x + &model.b * &u + &model.c;
+            assert!(saturated_steps > 20, "{solver:?} N = {n}: the run never saturates ({saturated_steps})");
+            assert!((0..3).all(|i| (x[i] - 1.0).abs() < 0.2), "{solver:?} N = {n}: did not converge: {x}");
         }
-        assert!((0..3).all(|i| (x[i] - 1.0).abs() < 0.2), "{solver:?}: did not converge: {x}");
     }
 }
 

@@ -681,7 +681,8 @@ impl LinearMpc {
             return Err(MpcError::NotConvex);
         }
         qp.set_rows(&rows);
-        let warm = Vec::with_capacity(2 * self.rows.len());
+        // At most two shifted rows per active row: no reallocation in `step`.
+        let warm = Vec::with_capacity(2 * (self.rows.len() + self.nz));
         self.backend = Backend::Condensed(Box::new(CondensedBackend { qp, rows, shift, warm }));
         Ok(())
     }

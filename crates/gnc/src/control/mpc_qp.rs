@@ -237,32 +237,47 @@ impl CondensedQp {
     }
 
     /// d = Jᵀn_p (n_p = −a_p, sparse), the primal step z = J₂d₂ and the dual step r = R⁻¹d₁.
+    /// Column-wise on the column-major J (contiguous slices: no strided access).
     fn directions(&mut self, rows: &SparseRows, p: usize) {
         let (n, q) = (self.n, self.active.len());
-        self.d.fill(0.0);
-        for k in rows.ptr[p]..rows.ptr[p + 1] {
-            let (c, v) = (rows.col[k], -rows.val[k]);
-            for i in 0..n {
-                self.d[i] += self.j[(c, i)] * v;
-            }
+        let (lo, hi) = (rows.ptr[p], rows.ptr[p + 1]);
+        let (cols, vals) = (&rows.col[lo..hi], &rows.val[lo..hi]);
+        let js = self.j.as_slice();
+        for (i, col) in js.chunks_exact(n).enumerate() {
+            self.d[i] = -cols.iter().zip(vals).map(|(&c, &v)| v * col[c]).sum::<f64>();
         }
-        self.z.fill(0.0);
-        for c in q..n {
+        let z = self.z.as_mut_slice();
+        z.fill(0.0);
+        for (c, col) in js.chunks_exact(n).enumerate().skip(q) {
             let dc = self.d[c];
             if dc != 0.0 {
-                for k in 0..n {
-                    self.z[k] += self.j[(k, c)] * dc;
+                for (zk, &jk) in z.iter_mut().zip(col) {
+                    *zk += jk * dc;
                 }
             }
         }
         self.rv.clear();
         self.rv.resize(q, 0.0);
+        let rs = self.r.as_slice();
         for i in (0..q).rev() {
             let mut s = self.d[i];
             for c in i + 1..q {
-                s -= self.r[(i, c)] * self.rv[c];
+                s -= rs[c * n + i] * self.rv[c];
             }
-            self.rv[i] = s / self.r[(i, i)];
+            self.rv[i] = s / rs[i * n + i];
+        }
+    }
+
+    /// Rotate columns a < b of J: (a, b) ← (c·a + s·b, s·a − c·b).
+    fn rotate_j(&mut self, a: usize, b: usize, cc: f64, ss: f64) {
+        let n = self.n;
+        let (left, right) = self.j.as_mut_slice().split_at_mut(b * n);
+        let ca = &mut left[a * n..(a + 1) * n];
+        let cb = &mut right[..n];
+        for (x, y) in ca.iter_mut().zip(cb.iter_mut()) {
+            let (t1, t2) = (*x, *y);
+            *x = cc * t1 + ss * t2;
+            *y = ss * t1 - cc * t2;
         }
     }
 
@@ -278,11 +293,7 @@ impl CondensedQp {
             let (cc, ss) = (cc / hyp, ss / hyp);
             self.d[c - 1] = hyp;
             self.d[c] = 0.0;
-            for k in 0..n {
-                let (t1, t2) = (self.j[(k, c - 1)], self.j[(k, c)]);
-                self.j[(k, c - 1)] = cc * t1 + ss * t2;
-                self.j[(k, c)] = ss * t1 - cc * t2;
-            }
+            self.rotate_j(c - 1, c, cc, ss);
         }
         for i in 0..=q {
             self.r[(i, q)] = self.d[i];
@@ -299,14 +310,9 @@ impl CondensedQp {
         let row = self.active.remove(k);
         self.u.remove(k);
         self.is_active[row] = false;
-        for c in k..q - 1 {
-            for i in 0..n {
-                self.r[(i, c)] = self.r[(i, c + 1)];
-            }
-        }
-        for i in 0..n {
-            self.r[(i, q - 1)] = 0.0;
-        }
+        let rs = self.r.as_mut_slice();
+        rs.copy_within((k + 1) * n..q * n, k * n);
+        rs[(q - 1) * n..q * n].fill(0.0);
         let q = q - 1;
         for c in k..q {
             let (cc, ss) = (self.r[(c, c)], self.r[(c + 1, c)]);
@@ -322,11 +328,7 @@ impl CondensedQp {
                 self.r[(c, col)] = cc * t1 + ss * t2;
                 self.r[(c + 1, col)] = ss * t1 - cc * t2;
             }
-            for i in 0..n {
-                let (t1, t2) = (self.j[(i, c)], self.j[(i, c + 1)]);
-                self.j[(i, c)] = cc * t1 + ss * t2;
-                self.j[(i, c + 1)] = ss * t1 - cc * t2;
-            }
+            self.rotate_j(c, c + 1, cc, ss);
         }
     }
 }

@@ -349,4 +349,10 @@ fn bad_input_is_a_typed_error() {
     assert!(matches!(mpc.step(&[1.0]), Err(MpcError::Dimension { what: "x0", .. })));
     assert_eq!(mpc.step(&[f64::NAN, 0.0]), Err(MpcError::NonFinite("x0")));
     assert!(mpc.set_reference(&[0.0; 3]).is_err());
+    // Finite but overflowing: a numerical fallback, not a NaN plan.
+    for solver in SOLVERS {
+        let mut mpc = LinearMpc::new(double_integrator(), settings(10, 10, solver)).unwrap();
+        assert_eq!(mpc.step(&[1e308, 1e308]).unwrap(), MpcStatus::Fallback(QpFailure::Numerical));
+        assert!(mpc.input().iter().all(|u| u.is_finite()));
+    }
 }

@@ -30,6 +30,24 @@
 //! previous step's active set shifted one stage), the general dense Goldfarb–Idnani solver of
 //! [`crate::ocp::qp_dense`], or clarabel (interior point, data updated in place).
 //!
+//! # Why condensed, and this solver (measured)
+//!
+//! `benches/mpc_linear.rs`: one step (numbers updated + QP solved) of a 6-state, 3-input
+//! system with input bounds and soft velocity bounds, M = N, over a 300-state closed-loop run
+//! that starts saturated; 2-core machine shared with two other builds, so ±30 %:
+//!
+//! | backend | N = 10 median / p99 | N = 30 median / p99 |
+//! |---|---|---|
+//! | [`MpcSolver::CondensedActiveSet`] | 8 µs / 31 µs | 50 µs / 0.7 ms |
+//! | [`MpcSolver::DenseActiveSet`] | 40 µs / 0.15 ms | 0.45 ms / 11 ms |
+//! | [`MpcSolver::Clarabel`] | 0.9 ms / 5 ms | 13 ms / 25 ms |
+//!
+//! The condensed QP has n_z = 33 or 93 variables; near the target few constraints are active
+//! and an active-set step costs a few O(n_z²) updates, where the interior point pays its
+//! ~10 iterations of a sparse KKT factorisation on a dense Hessian. The slow tail is the
+//! saturated transient, where the active set holds most of the 93 variables' bounds and
+//! velocity rows and every solve re-adds them (the warm start saves the scans, not the adds).
+//!
 //! A QP that fails (infeasible, iteration limit, numerical trouble) is not an error: the step
 //! returns [`MpcStatus::Fallback`], applies the previous plan shifted by one step (the last
 //! input repeated) and counts it ([`LinearMpc::fallbacks`]).
@@ -875,7 +893,9 @@ impl LinearMpc {
                 Row::Slack(_) => 0.0,
             };
         }
-        let outcome = self.solve_qp()?;
+        // Finite inputs can still overflow (|x₀| ~ 1e300): no solver is handed non-finite data.
+        let finite = self.gvec.iter().chain(&self.bvec).all(|v| v.is_finite());
+        let outcome = if finite { self.solve_qp()? } else { Some(QpFailure::Numerical) };
         let status = match outcome {
             None => MpcStatus::Solved,
             Some(f) => {

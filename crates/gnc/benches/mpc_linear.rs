@@ -114,5 +114,30 @@ fn benches(c: &mut Criterion) {
     }
 }
 
-criterion_group!(mpc_linear, benches);
+/// LTV use: a new (A, B, c) every step (here A perturbed with the state), then the step.
+fn benches_ltv(c: &mut Criterion) {
+    for n in [10, 30] {
+        let states = trajectory(n);
+        let base = model();
+        for (name, solver) in [
+            ("condensed_active_set", MpcSolver::CondensedActiveSet),
+            ("dense_active_set", MpcSolver::DenseActiveSet),
+        ] {
+            let mut mpc = controller(n, solver);
+            let mut a = base.a.clone();
+            let mut i = 0;
+            c.bench_function(&format!("mpc_ltv_step_6x3_h{n}_{name}"), |b| {
+                b.iter(|| {
+                    i = (i + 1) % states.len();
+                    let x = &states[i];
+                    a[(3, 2)] = 0.2 / 60.0 * (1.0 + 0.01 * x[2]);
+                    mpc.set_model(&a, &base.b, &base.c).expect("model");
+                    mpc.step(black_box(x)).expect("step")
+                })
+            });
+        }
+    }
+}
+
+criterion_group!(mpc_linear, benches, benches_ltv);
 criterion_main!(mpc_linear);

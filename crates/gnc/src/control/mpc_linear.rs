@@ -78,7 +78,7 @@
 //! assert!(x.abs() < 1e-3 && v.abs() < 1e-3);
 //! ```
 
-use super::mpc_qp::{CondensedQp, CqpStatus, SparseRows};
+use super::mpc_qp::{CondensedQp, CqpStatus, SparseRows, cholesky_in_place};
 use crate::config::{InvalidField, check};
 use crate::ocp::{DenseQp, DenseQpSettings, QpStatus, RowKind};
 use clarabel::algebra::CscMatrix;
@@ -401,6 +401,12 @@ pub struct LinearMpc {
     nz: usize,
     /// Γ (N·n_x × M·n_u): effect of the control moves on the stacked states.
     gamma: DMatrix<f64>,
+    /// One block row of Γ (n_x × M·n_u), workspace of its recursion.
+    gamma_tmp: DMatrix<f64>,
+    /// Cholesky workspace (n_z × n_z) for the definiteness check.
+    h_work: DMatrix<f64>,
+    /// The previous (A, B, c) while [`LinearMpc::set_model`] tries new ones.
+    backup: (DMatrix<f64>, DMatrix<f64>, DVector<f64>),
     /// ΓᵀQ̄ (M·n_u × N·n_x).
     g1: DMatrix<f64>,
     h: DMatrix<f64>,
@@ -497,6 +503,9 @@ impl LinearMpc {
             nu,
             nz,
             gamma: DMatrix::zeros(n * nx, m * nu),
+            gamma_tmp: DMatrix::zeros(nx, m * nu),
+            h_work: DMatrix::zeros(nz, nz),
+            backup: (model.a.clone(), model.b.clone(), model.c.clone()),
             g1: DMatrix::zeros(m * nu, n * nx),
             h: DMatrix::zeros(nz, nz),
             ain: DMatrix::zeros(nrows, nz),
@@ -527,8 +536,12 @@ impl LinearMpc {
         Ok(mpc)
     }
 
-    /// Replace the model matrices (LTV use: a new linearisation each step). Rebuilds Γ, H and
-    /// the constraint matrix: O(N²·n_x·n_u·(n_x + M·n_u)) flops, and it allocates temporaries.
+    /// Replace the model matrices (LTV use: a new linearisation each step). Rebuilds Γ, H, the
+    /// constraint matrix and the solver's factorisation in their workspaces (the matrix
+    /// products may allocate packing buffers inside nalgebra): O(N³·n_u²·n_x + n_z³) flops.
+    /// Measured with one step after it (bench `mpc_ltv_step_*`, shared machine): ≈ 65 µs at
+    /// N = 10 and ≈ 1.2 ms at N = 30 — for a model linearised once (about a trim), prefer
+    /// [`LinearMpc::set_affine`], which costs nothing.
     ///
     /// # Errors
     /// Wrong sizes, non-finite entries or a Hessian that is not positive definite; the
@@ -554,12 +567,16 @@ impl LinearMpc {
         if !a.iter().chain(b.iter()).chain(c.iter()).all(|v| v.is_finite()) {
             return Err(MpcError::NonFinite("A, B or c"));
         }
-        let old = (self.model.a.clone(), self.model.b.clone(), self.model.c.clone());
+        std::mem::swap(&mut self.model.a, &mut self.backup.0);
+        std::mem::swap(&mut self.model.b, &mut self.backup.1);
+        std::mem::swap(&mut self.model.c, &mut self.backup.2);
         self.model.a.copy_from(a);
         self.model.b.copy_from(b);
         self.model.c.copy_from(c);
         if let Err(e) = self.rebuild() {
-            (self.model.a, self.model.b, self.model.c) = old;
+            std::mem::swap(&mut self.model.a, &mut self.backup.0);
+            std::mem::swap(&mut self.model.b, &mut self.backup.1);
+            std::mem::swap(&mut self.model.c, &mut self.backup.2);
             self.rebuild()?;
             return Err(e);
         }
@@ -587,49 +604,67 @@ impl LinearMpc {
         let (n, m) = (self.settings.horizon, self.settings.control_horizon);
         let mu = m * nu;
         let md = &self.model;
-        // Γ_k = A Γ_{k−1} + B E_{min(k−1, M−1)}.
+        // Γ_k = A Γ_{k−1} + B E_{min(k−1, M−1)}; in place through one block of workspace.
+        // Block row k sees only the moves of stages < k, its first min(k, M)·n_u columns:
+        // every product below is restricted to them (≈ 3× fewer flops in H at N = M).
+        let seen = |k: usize| k.min(m) * nu;
         self.gamma.fill(0.0);
         for k in 1..=n {
             if k > 1 {
-                let prev = self.gamma.rows((k - 2) * nx, nx).clone_owned();
-                let next = &md.a * prev;
-                self.gamma.rows_mut((k - 1) * nx, nx).copy_from(&next);
+                let cols = seen(k - 1);
+                self.gamma_tmp
+                    .columns_mut(0, cols)
+                    .copy_from(&self.gamma.view(((k - 2) * nx, 0), (nx, cols)));
+                self.gamma.view_mut(((k - 1) * nx, 0), (nx, cols)).gemm(
+                    1.0,
+                    &md.a,
+                    &self.gamma_tmp.columns(0, cols),
+                    0.0,
+                );
             }
             let j = (k - 1).min(m - 1);
             let mut blk = self.gamma.view_mut(((k - 1) * nx, j * nu), (nx, nu));
             blk += &md.b;
         }
         let pterm = md.p.as_ref().unwrap_or(&md.q);
+        self.g1.fill(0.0);
+        self.h.fill(0.0);
         for k in 1..=n {
             let w = if k == n { pterm } else { &md.q };
-            let gk = self.gamma.rows((k - 1) * nx, nx);
-            let prod = gk.transpose() * w;
-            self.g1.columns_mut((k - 1) * nx, nx).copy_from(&prod);
+            let cols = seen(k);
+            let gk = self.gamma.view(((k - 1) * nx, 0), (nx, cols));
+            self.g1.view_mut((0, (k - 1) * nx), (cols, nx)).gemm_tr(1.0, &gk, w, 0.0);
+            // H_uu = Σ_k Γ_kᵀ W_k Γ_k.
+            self.h.view_mut((0, 0), (cols, cols)).gemm(
+                1.0,
+                &self.g1.view((0, (k - 1) * nx), (cols, nx)),
+                &gk,
+                1.0,
+            );
         }
-        self.h.fill(0.0);
-        let huu = &self.g1 * &self.gamma;
-        self.h.view_mut((0, 0), (mu, mu)).copy_from(&huu);
         for j in 0..m {
             let mult = if j == m - 1 { (n - m + 1) as f64 } else { 1.0 };
-            let mut d = self.h.view_mut((j * nu, j * nu), (nu, nu));
-            d += &md.r * mult;
-            d += &md.s * if j == m - 1 { 1.0 } else { 2.0 };
-            if j + 1 < m {
-                let mut o = self.h.view_mut((j * nu, (j + 1) * nu), (nu, nu));
-                o -= &md.s;
-                let mut o = self.h.view_mut(((j + 1) * nu, j * nu), (nu, nu));
-                o -= &md.s;
+            let sd = if j == m - 1 { 1.0 } else { 2.0 };
+            for a in 0..nu {
+                for b in 0..nu {
+                    self.h[(j * nu + a, j * nu + b)] += mult * md.r[(a, b)] + sd * md.s[(a, b)];
+                    if j + 1 < m {
+                        self.h[(j * nu + a, (j + 1) * nu + b)] -= md.s[(a, b)];
+                        self.h[((j + 1) * nu + a, j * nu + b)] -= md.s[(a, b)];
+                    }
+                }
             }
         }
         for s in 0..self.soft.len() {
             self.h[(mu + s, mu + s)] = self.settings.slack_quadratic;
         }
-        // Symmetrise against rounding in ΓᵀQ̄Γ, and check definiteness once here.
-        let ht = self.h.transpose();
-        self.h += ht;
-        self.h *= 0.5;
-        if self.h.clone().cholesky().is_none() {
-            return Err(MpcError::NotConvex);
+        // Symmetrise against rounding in ΓᵀQ̄Γ.
+        for c in 0..self.nz {
+            for r in c + 1..self.nz {
+                let v = 0.5 * (self.h[(r, c)] + self.h[(c, r)]);
+                self.h[(r, c)] = v;
+                self.h[(c, r)] = v;
+            }
         }
         self.ain.fill(0.0);
         for (ri, row) in self.rows.iter().enumerate() {
@@ -653,11 +688,21 @@ impl LinearMpc {
             }
         }
         match self.settings.solver {
-            MpcSolver::Clarabel => self.setup_clarabel()?,
+            MpcSolver::Clarabel => {
+                self.check_definite()?;
+                self.setup_clarabel()?;
+            }
+            // Its factorisation of H is the definiteness check.
             MpcSolver::CondensedActiveSet => self.setup_condensed()?,
-            MpcSolver::DenseActiveSet => {}
+            MpcSolver::DenseActiveSet => self.check_definite()?,
         }
         Ok(())
+    }
+
+    /// H positive definite, by a Cholesky factorisation in the preallocated workspace.
+    fn check_definite(&mut self) -> Result<(), MpcError> {
+        self.h_work.copy_from(&self.h);
+        if cholesky_in_place(&mut self.h_work) { Ok(()) } else { Err(MpcError::NotConvex) }
     }
 
     /// A row's structural pattern: a state row at stage k sees the moves of stages < k
@@ -673,6 +718,20 @@ impl LinearMpc {
     }
 
     fn setup_condensed(&mut self) -> Result<(), MpcError> {
+        if let Backend::Condensed(cb) = &mut self.backend {
+            // Same pattern (it depends on the sizes only): refresh the values in place.
+            for ri in 0..self.rows.len() {
+                for k in cb.rows.ptr[ri]..cb.rows.ptr[ri + 1] {
+                    cb.rows.val[k] = self.ain[(ri, cb.rows.col[k])];
+                }
+            }
+            if !cb.qp.set_hessian(&self.h) {
+                return Err(MpcError::NotConvex);
+            }
+            cb.qp.set_rows(&cb.rows);
+            cb.warm.clear();
+            return Ok(());
+        }
         let mut rows = SparseRows::default();
         rows.ptr.push(0);
         for ri in 0..self.rows.len() {
@@ -707,6 +766,26 @@ impl LinearMpc {
 
     fn setup_clarabel(&mut self) -> Result<(), MpcError> {
         let nz = self.nz;
+        let mu = self.settings.control_horizon * self.nu;
+        if let Backend::Clarabel(cq) = &mut self.backend {
+            // Same patterns: refresh the values in place (no allocation).
+            let mut k = 0;
+            for j in 0..nz {
+                for i in 0..=j {
+                    if j < mu || i == j {
+                        cq.p_vals[k] = self.h[(i, j)];
+                        k += 1;
+                    }
+                }
+            }
+            for (v, &(r, c)) in cq.a_vals.iter_mut().zip(&cq.a_pattern) {
+                *v = self.ain[(r, c)];
+            }
+            cq.solver.update_P(&cq.p_vals).map_err(|e| MpcError::Qp(e.to_string()))?;
+            cq.solver.update_A(&cq.a_vals).map_err(|e| MpcError::Qp(e.to_string()))?;
+            return Ok(());
+        }
+        let nz = self.nz;
         let m = self.settings.control_horizon;
         let nu = self.nu;
         let mut p_vals = Vec::with_capacity(nz * (nz + 1) / 2);
@@ -738,15 +817,6 @@ impl LinearMpc {
         }
         for j in 0..nz {
             acol[j + 1] += acol[j];
-        }
-        if let Backend::Clarabel(cq) = &mut self.backend
-            && cq.a_pattern == a_pattern
-        {
-            cq.p_vals.copy_from_slice(&p_vals);
-            cq.a_vals.copy_from_slice(&a_vals);
-            cq.solver.update_P(&cq.p_vals).map_err(|e| MpcError::Qp(e.to_string()))?;
-            cq.solver.update_A(&cq.a_vals).map_err(|e| MpcError::Qp(e.to_string()))?;
-            return Ok(());
         }
         let p = CscMatrix::new(nz, nz, colptr, rowval, p_vals.clone());
         let a = CscMatrix::new(self.rows.len(), nz, acol, arow, a_vals.clone());

@@ -42,6 +42,32 @@ impl SparseRows {
     }
 }
 
+/// Lower Cholesky factor of a symmetric positive definite matrix in place (the lower triangle
+/// is read and overwritten; the strict upper triangle is left as it was); false when the
+/// matrix is not positive definite or not finite.
+pub(crate) fn cholesky_in_place(l: &mut DMatrix<f64>) -> bool {
+    let n = l.nrows();
+    for c in 0..n {
+        let mut s = l[(c, c)];
+        for k in 0..c {
+            s -= l[(c, k)] * l[(c, k)];
+        }
+        if !(s > 0.0 && s.is_finite()) {
+            return false;
+        }
+        let dcc = s.sqrt();
+        l[(c, c)] = dcc;
+        for i in c + 1..n {
+            let mut v = l[(i, c)];
+            for k in 0..c {
+                v -= l[(i, k)] * l[(c, k)];
+            }
+            l[(i, c)] = v / dcc;
+        }
+    }
+    true
+}
+
 /// Solver state and workspaces, sized once.
 #[derive(Clone, Debug)]
 pub(crate) struct CondensedQp {
@@ -84,16 +110,27 @@ impl CondensedQp {
         }
     }
 
-    /// Factorise H (n × n, symmetric positive definite) once; false if it is not.
+    /// Factorise H (n × n, symmetric positive definite) and keep J₀ = L⁻ᵀ; false if H is not
+    /// positive definite. In place, in the solver's workspaces.
     pub(crate) fn set_hessian(&mut self, h: &DMatrix<f64>) -> bool {
-        let Some(chol) = h.clone().cholesky() else { return false };
-        let l = chol.l();
-        // J₀ = L⁻ᵀ: solve Lᵀ J₀ = I.
-        let mut j0 = DMatrix::identity(self.n, self.n);
-        if !l.transpose().solve_upper_triangular_mut(&mut j0) {
+        let n = self.n;
+        let l = &mut self.r; // the factor, temporarily in R's storage
+        l.copy_from(h);
+        if !cholesky_in_place(l) {
             return false;
         }
-        self.j0 = j0;
+        // Row k of J₀ = L⁻ᵀ is column k of L⁻¹: forward substitution L y = e_k.
+        self.j0.fill(0.0);
+        for k in 0..n {
+            for i in k..n {
+                let mut v = if i == k { 1.0 } else { 0.0 };
+                for c in k..i {
+                    v -= l[(i, c)] * self.j0[(k, c)];
+                }
+                self.j0[(k, i)] = v / l[(i, i)];
+            }
+        }
+        self.r.fill(0.0);
         true
     }
 

@@ -2,7 +2,7 @@
 //! warm starts, fallback on a failed QP, typed errors — on both QP backends.
 
 use gnc::control::mpc_linear::{
-    LinearMpc, LinearMpcSettings, MpcError, MpcModel, MpcSolver, MpcStatus, QpFailure, Terminal,
+    LinearMpc, LinearMpcSettings, MpcError, MpcModel, MpcSolver, MpcStatus, QpFailure, SlackMode, Terminal,
 };
 use gnc::control::riccati::{dare, dlqr_gain};
 use nalgebra::{DMatrix, DVector};
@@ -226,6 +226,36 @@ fn soft_state_constraints_hold_when_feasible_and_relax_when_not() {
         assert!((worst - 1.4).abs() < 1e2 * tol(solver), "{solver:?}: worst violation {worst}");
         assert!((mpc.slacks()[0] - worst).abs() < 1e2 * tol(solver), "{solver:?}: slack {}", mpc.slacks()[0]);
         assert!((mpc.input()[0] + 1.0).abs() < 1e2 * tol(solver), "{solver:?}: brakes fully");
+    }
+}
+
+#[test]
+fn per_stage_slacks_pay_each_stage_violation() {
+    // v₀ = 2 above the soft bound 0.5 with |u| ≤ 1: full braking, and each stage's slack is its
+    // own violation max(0, v_k − 0.5), vanishing once v is back under the bound.
+    for solver in SOLVERS {
+        let mut model = double_integrator();
+        model.u_min = DVector::from_element(1, -1.0);
+        model.u_max = DVector::from_element(1, 1.0);
+        model.x_max = DVector::from_vec(vec![f64::INFINITY, 0.5]);
+        let s = LinearMpcSettings { slack_mode: SlackMode::PerStage, ..settings(30, 30, solver) };
+        let mut mpc = LinearMpc::new(model, s).unwrap();
+        assert_eq!(mpc.qp_size().0, 30 + 30);
+        assert_eq!(mpc.step(&[0.0, 2.0]).unwrap(), MpcStatus::Solved);
+        let states = mpc.predicted_states();
+        let slacks = mpc.slacks();
+        assert_eq!(slacks.len(), 30);
+        for (k, x) in states.chunks(2).enumerate() {
+            let violation = (x[1] - 0.5).max(0.0);
+            assert!(
+                (slacks[k] - violation).abs() < 1e2 * tol(solver),
+                "{solver:?} stage {}: {} vs {violation}",
+                k + 1,
+                slacks[k]
+            );
+        }
+        assert!((slacks[0] - 1.4).abs() < 1e2 * tol(solver));
+        assert!(slacks[29] < 1e2 * tol(solver), "{solver:?}: back under the bound by the end");
     }
 }
 

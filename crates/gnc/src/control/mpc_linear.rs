@@ -12,7 +12,8 @@
 //!
 //! with u_{−1} the previous input (the Δu cost S), r_k the reference trajectory
 //! ([`LinearMpc::set_reference`]) and one slack s_j per state component that has a finite soft
-//! bound, shared by the whole horizon (so the QP grows by at most n_x variables). P is the
+//! bound, shared by the whole horizon (so the QP grows by at most n_x variables), or one per
+//! component and stage ([`SlackMode::PerStage`]; then s in the bound is the stage's own). P is the
 //! terminal weight, e.g. the DARE solution ([`super::riccati::dare`]), which makes the
 //! unconstrained MPC equal the LQR.
 //!
@@ -133,6 +134,17 @@ pub enum Terminal {
     Equality,
 }
 
+/// How the soft state bounds are relaxed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SlackMode {
+    /// One slack per softly bounded state component, shared by the whole horizon (default):
+    /// at most n_x extra QP variables; the horizon's largest violation is what is paid for.
+    Shared,
+    /// One slack per softly bounded component and stage (N·n_s extra variables): each stage
+    /// pays for its own violation.
+    PerStage,
+}
+
 /// The QP solver behind [`LinearMpc`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum MpcSolver {
@@ -160,6 +172,8 @@ pub struct LinearMpcSettings {
     pub slack_linear: f64,
     /// Quadratic slack penalty ρ₂ (cost units per squared unit of violation, > 0; default 1e2).
     pub slack_quadratic: f64,
+    /// Slack per component or per component and stage (default [`SlackMode::Shared`]).
+    pub slack_mode: SlackMode,
     /// QP backend (default [`MpcSolver::CondensedActiveSet`]).
     pub solver: MpcSolver,
     /// Warm-start the QP from the previous step's active set, shifted one stage (default true;
@@ -177,6 +191,7 @@ impl Default for LinearMpcSettings {
             terminal: Terminal::Penalty,
             slack_linear: 1e3,
             slack_quadratic: 1e2,
+            slack_mode: SlackMode::Shared,
             solver: MpcSolver::CondensedActiveSet,
             warm_start: true,
             qp_max_iter: 1000,
@@ -460,7 +475,11 @@ impl LinearMpc {
         let (n, m) = (settings.horizon, settings.control_horizon);
         let soft: Vec<usize> =
             (0..nx).filter(|&i| model.x_min[i].is_finite() || model.x_max[i].is_finite()).collect();
-        let nz = m * nu + soft.len();
+        let n_slack = match settings.slack_mode {
+            SlackMode::Shared => soft.len(),
+            SlackMode::PerStage => n * soft.len(),
+        };
+        let nz = m * nu + n_slack;
         let mut rows = Vec::new();
         if settings.terminal == Terminal::Equality {
             rows.extend((0..nx).map(Row::Terminal));
@@ -486,7 +505,7 @@ impl LinearMpc {
                 }
             }
         }
-        rows.extend((0..soft.len()).map(Row::Slack));
+        rows.extend((0..n_slack).map(Row::Slack));
         let kinds = rows
             .iter()
             .map(|r| if matches!(r, Row::Terminal(_)) { RowKind::Eq } else { RowKind::Le })
@@ -523,7 +542,7 @@ impl LinearMpc {
             u_prev: DVector::zeros(nu),
             s_uprev: DVector::zeros(nu),
             plan: vec![0.0; m * nu],
-            slack: vec![0.0; soft.len()],
+            slack: vec![0.0; n_slack],
             soft,
             has_plan: false,
             fallbacks: 0,
@@ -655,8 +674,8 @@ impl LinearMpc {
                 }
             }
         }
-        for s in 0..self.soft.len() {
-            self.h[(mu + s, mu + s)] = self.settings.slack_quadratic;
+        for s in mu..self.nz {
+            self.h[(s, s)] = self.settings.slack_quadratic;
         }
         // Symmetrise against rounding in ΓᵀQ̄Γ.
         for c in 0..self.nz {
@@ -682,7 +701,11 @@ impl LinearMpc {
                         self.ain[(ri, c)] = sign * self.gamma[((k - 1) * nx + i, c)];
                     }
                     let s = self.soft.iter().position(|&q| q == i).expect("soft component");
-                    self.ain[(ri, mu + s)] = -1.0;
+                    let col = match self.settings.slack_mode {
+                        SlackMode::Shared => mu + s,
+                        SlackMode::PerStage => mu + (k - 1) * self.soft.len() + s,
+                    };
+                    self.ain[(ri, col)] = -1.0;
                 }
                 Row::Slack(s) => self.ain[(ri, mu + s)] = -1.0,
             }
@@ -950,8 +973,8 @@ impl LinearMpc {
         for i in 0..nu {
             self.gvec[i] -= self.s_uprev[i];
         }
-        for s in 0..self.soft.len() {
-            self.gvec[mu + s] = self.settings.slack_linear;
+        for s in mu..self.nz {
+            self.gvec[s] = self.settings.slack_linear;
         }
         for (ri, row) in self.rows.iter().enumerate() {
             self.bvec[ri] = match *row {
@@ -1073,7 +1096,9 @@ impl LinearMpc {
         &self.plan
     }
 
-    /// The slacks of the last solved step, one per softly bounded state component (state units).
+    /// The slacks of the last solved step (state units): one per softly bounded component
+    /// ([`SlackMode::Shared`]) or, per stage 1..N, one per component ([`SlackMode::PerStage`],
+    /// stage after stage).
     pub fn slacks(&self) -> &[f64] {
         &self.slack
     }

@@ -195,6 +195,12 @@ fn active_input_bounds_are_respected_and_both_backends_agree() {
         assert!(plan.iter().all(|&u| (-0.5 - 1e-9..=0.8 + 1e-9).contains(&u)), "{plan:?}");
         assert!((plan[0] + 0.5).abs() < 1e-7, "the lower bound is active first: {}", plan[0]);
         plans.push(plan);
+        // Tighter bounds at run time: only the right-hand sides change.
+        mpc.set_input_bounds(&[-0.25], &[0.8]).unwrap();
+        assert_eq!(mpc.step(&[5.0, 0.0]).unwrap(), MpcStatus::Solved);
+        assert!((mpc.plan()[0] + 0.25).abs() < 1e-7, "{solver:?}: new bound active: {}", mpc.plan()[0]);
+        assert!(matches!(mpc.set_input_bounds(&[-0.25], &[f64::INFINITY]), Err(MpcError::Bounds { .. })));
+        assert!(matches!(mpc.set_state_bounds(&[0.0], &[1.0]), Err(MpcError::Dimension { .. })));
     }
     for other in &plans[1..] {
         let diff = plans[0].iter().zip(other).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);

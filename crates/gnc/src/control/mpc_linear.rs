@@ -107,8 +107,9 @@ pub enum MpcError {
     /// A non-finite entry where a finite one is needed.
     #[error("non-finite entry in {0}")]
     NonFinite(&'static str),
-    /// A bound pair with lower > upper, or a NaN bound.
-    #[error("bounds of {what}[{index}]: lower > upper or NaN")]
+    /// A bound pair with lower > upper, a NaN bound, or (when changing bounds) a bound whose
+    /// finiteness differs from the one the controller was built with.
+    #[error("bounds of {what}[{index}]: lower > upper, NaN, or finiteness changed")]
     Bounds {
         /// `u` or `x`.
         what: &'static str,
@@ -910,6 +911,53 @@ impl LinearMpc {
             return Err(MpcError::NonFinite("input reference"));
         }
         self.u_ref.as_mut_slice().copy_from_slice(u);
+        Ok(())
+    }
+
+    /// Change the input bounds (n_u numbers each, input units). Which bounds are finite is
+    /// fixed at construction (it decides the QP's rows): a bound that was infinite must stay
+    /// infinite and a finite one finite. Cheap: only the right-hand sides change.
+    ///
+    /// # Errors
+    /// Wrong lengths, a change of finiteness, or lower > upper.
+    pub fn set_input_bounds(&mut self, u_min: &[f64], u_max: &[f64]) -> Result<(), MpcError> {
+        Self::check_bounds("u", &self.model.u_min, &self.model.u_max, u_min, u_max)?;
+        self.model.u_min.as_mut_slice().copy_from_slice(u_min);
+        self.model.u_max.as_mut_slice().copy_from_slice(u_max);
+        Ok(())
+    }
+
+    /// Change the soft state bounds (n_x numbers each, state units), under the same rule as
+    /// [`LinearMpc::set_input_bounds`].
+    ///
+    /// # Errors
+    /// Wrong lengths, a change of finiteness, or lower > upper.
+    pub fn set_state_bounds(&mut self, x_min: &[f64], x_max: &[f64]) -> Result<(), MpcError> {
+        Self::check_bounds("x", &self.model.x_min, &self.model.x_max, x_min, x_max)?;
+        self.model.x_min.as_mut_slice().copy_from_slice(x_min);
+        self.model.x_max.as_mut_slice().copy_from_slice(x_max);
+        Ok(())
+    }
+
+    fn check_bounds(
+        what: &'static str,
+        old_lo: &DVector<f64>,
+        old_hi: &DVector<f64>,
+        lo: &[f64],
+        hi: &[f64],
+    ) -> Result<(), MpcError> {
+        for v in [lo, hi] {
+            if v.len() != old_lo.len() {
+                return Err(MpcError::Dimension { what, expected: old_lo.len(), got: v.len() });
+            }
+        }
+        for i in 0..lo.len() {
+            let same =
+                lo[i].is_finite() == old_lo[i].is_finite() && hi[i].is_finite() == old_hi[i].is_finite();
+            if !same || !(lo[i] <= hi[i]) || lo[i] == f64::INFINITY || hi[i] == f64::NEG_INFINITY {
+                return Err(MpcError::Bounds { what, index: i });
+            }
+        }
         Ok(())
     }
 

@@ -44,7 +44,8 @@ pub enum AntiWindup {
     /// No protection: the integral keeps integrating the error (for comparison).
     None,
     /// Back-calculation with tracking time constant T_t (s); `None` means √(T_i·T_d) or, without
-    /// a derivative, T_i = kp/ki (the default choice of Åström & Hägglund).
+    /// a derivative, T_i = kp/ki (the default choice of Åström & Hägglund). Inactive when
+    /// ki = 0 (no integral to protect).
     BackCalculation {
         /// T_t in seconds, > 0, or `None` for the default.
         tt_s: Option<f64>,
@@ -160,15 +161,14 @@ impl Pid {
     pub fn new(settings: PidSettings) -> Result<Self, InvalidField> {
         settings.validate()?;
         let inv_tt = match settings.anti_windup {
+            // Without an integral term there is nothing to wind up: back-calculation would
+            // otherwise build an integral out of the saturation error alone.
+            _ if settings.ki == 0.0 => 0.0,
             AntiWindup::BackCalculation { tt_s: Some(tt) } => 1.0 / tt,
             AntiWindup::BackCalculation { tt_s: None } => {
-                if settings.ki != 0.0 {
-                    let ti = (settings.kp / settings.ki).abs().max(settings.sample_time_s);
-                    let td = (settings.kd / settings.kp.abs().max(1e-300)).abs();
-                    1.0 / if td > 0.0 { (ti * td).sqrt() } else { ti }
-                } else {
-                    1.0
-                }
+                let ti = (settings.kp / settings.ki).abs().max(settings.sample_time_s);
+                let td = (settings.kd / settings.kp.abs().max(1e-300)).abs();
+                1.0 / if td > 0.0 { (ti * td).sqrt() } else { ti }
             }
             AntiWindup::None | AntiWindup::Clamping => 0.0,
         };
@@ -249,6 +249,29 @@ mod tests {
             assert_eq!(pid.update(100.0, 0.0), 1.0);
         }
         assert!((pid.integral() - 1.0).abs() < 1e-9, "integral {}", pid.integral());
+    }
+
+    /// Regression: a PD controller (ki = 0) in saturation used to grow an integral through the
+    /// back-calculation term alone, and then never settled.
+    #[test]
+    fn saturated_pd_builds_no_integral() {
+        let s = PidSettings {
+            kp: 0.6,
+            kd: 1.2,
+            tf_s: 0.05,
+            sample_time_s: 0.1,
+            u_min: -1.0,
+            u_max: 1.0,
+            ..Default::default()
+        };
+        let mut pid = Pid::new(s).unwrap();
+        let (mut x, mut v) = (10.0, 0.0);
+        for _ in 0..400 {
+            let u = pid.update(0.0, x);
+            assert_eq!(pid.integral(), 0.0);
+            (x, v) = (x + 0.1 * v + 0.005 * u, v + 0.1 * u);
+        }
+        assert!(x.abs() < 1e-9 && v.abs() < 1e-9, "x {x}, v {v}");
     }
 
     #[test]

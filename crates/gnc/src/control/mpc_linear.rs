@@ -423,8 +423,8 @@ pub struct LinearMpc {
     h_work: DMatrix<f64>,
     /// The previous (A, B, c) while [`LinearMpc::set_model`] tries new ones.
     backup: (DMatrix<f64>, DMatrix<f64>, DVector<f64>),
-    /// ΓᵀQ̄ (M·n_u × N·n_x).
-    g1: DMatrix<f64>,
+    /// Workspaces of the adjoint recursion [`adjoint`] (3 × n_x).
+    adj: Vec<f64>,
     h: DMatrix<f64>,
     ain: DMatrix<f64>,
     rows: Vec<Row>,
@@ -473,6 +473,15 @@ impl LinearMpc {
     pub fn new(model: MpcModel, settings: LinearMpcSettings) -> Result<Self, MpcError> {
         settings.validate()?;
         let (nx, nu) = model.check()?;
+        // The cost uses the symmetric parts of the weights (½eᵀWe = ½eᵀsym(W)e), and the
+        // condensing relies on symmetry.
+        let mut model = model;
+        for w in [&mut model.q, &mut model.r, &mut model.s] {
+            *w = (&*w + w.transpose()) * 0.5;
+        }
+        if let Some(p) = model.p.as_mut() {
+            *p = (&*p + p.transpose()) * 0.5;
+        }
         let (n, m) = (settings.horizon, settings.control_horizon);
         let soft: Vec<usize> =
             (0..nx).filter(|&i| model.x_min[i].is_finite() || model.x_max[i].is_finite()).collect();
@@ -526,7 +535,7 @@ impl LinearMpc {
             gamma_tmp: DMatrix::zeros(nx, m * nu),
             h_work: DMatrix::zeros(nz, nz),
             backup: (model.a.clone(), model.b.clone(), model.c.clone()),
-            g1: DMatrix::zeros(m * nu, n * nx),
+            adj: vec![0.0; 3 * nx],
             h: DMatrix::zeros(nz, nz),
             ain: DMatrix::zeros(nrows, nz),
             rows,
@@ -646,21 +655,15 @@ impl LinearMpc {
             let mut blk = self.gamma.view_mut(((k - 1) * nx, j * nu), (nx, nu));
             blk += &md.b;
         }
-        let pterm = md.p.as_ref().unwrap_or(&md.q);
-        self.g1.fill(0.0);
+        // H_uu = ΓᵀQ̄Γ, column by column through the adjoint recursion (O(N·n_x²) a column,
+        // where the product with a stored ΓᵀQ̄ costs O(N·n_x·M·n_u)).
         self.h.fill(0.0);
-        for k in 1..=n {
-            let w = if k == n { pterm } else { &md.q };
-            let cols = seen(k);
-            let gk = self.gamma.view(((k - 1) * nx, 0), (nx, cols));
-            self.g1.view_mut((0, (k - 1) * nx), (cols, nx)).gemm_tr(1.0, &gk, w, 0.0);
-            // H_uu = Σ_k Γ_kᵀ W_k Γ_k.
-            self.h.view_mut((0, 0), (cols, cols)).gemm(
-                1.0,
-                &self.g1.view((0, (k - 1) * nx), (cols, nx)),
-                &gk,
-                1.0,
-            );
+        // Column c (move block j) has Γ_{k,j} = 0 for k ≤ j: the lower triangle (blocks ≥ j)
+        // needs the recursion from stage j + 1 only; the upper one is mirrored below.
+        for c in 0..mu {
+            let (col, hcol) =
+                (self.gamma.column(c), &mut self.h.as_mut_slice()[c * self.nz..c * self.nz + mu]);
+            adjoint(md, n, m, c / nu + 1, col.as_slice(), &mut self.adj, hcol);
         }
         for j in 0..m {
             let mult = if j == m - 1 { (n - m + 1) as f64 } else { 1.0 };
@@ -678,12 +681,10 @@ impl LinearMpc {
         for s in mu..self.nz {
             self.h[(s, s)] = self.settings.slack_quadratic;
         }
-        // Symmetrise against rounding in ΓᵀQ̄Γ.
+        // The upper triangle from the lower (which the adjoint recursion computed).
         for c in 0..self.nz {
             for r in c + 1..self.nz {
-                let v = 0.5 * (self.h[(r, c)] + self.h[(c, r)]);
-                self.h[(r, c)] = v;
-                self.h[(c, r)] = v;
+                self.h[(c, r)] = self.h[(r, c)];
             }
         }
         self.ain.fill(0.0);
@@ -1008,8 +1009,15 @@ impl LinearMpc {
         self.dev.copy_from(&self.free);
         self.dev -= &self.reference;
         // g = ΓᵀQ̄(f − r) − R̄ u_ref − S u_prev (first block); ρ₁ on the slacks.
-        let mut gu = self.gvec.rows_mut(0, mu);
-        gu.gemv(1.0, &self.g1, &self.dev, 0.0);
+        adjoint(
+            &self.model,
+            n,
+            m,
+            1,
+            self.dev.as_slice(),
+            &mut self.adj,
+            &mut self.gvec.as_mut_slice()[..mu],
+        );
         self.r_uref.gemv(1.0, &self.model.r, &self.u_ref, 0.0);
         self.s_uprev.gemv(1.0, &self.model.s, &self.u_prev, 0.0);
         for j in 0..m {
@@ -1181,5 +1189,45 @@ impl LinearMpc {
     /// The settings.
     pub fn settings(&self) -> &LinearMpcSettings {
         &self.settings
+    }
+}
+
+/// out = ΓᵀQ̄d for a stacked state-space vector d = (d₁..d_N) (N·n_x numbers), out M·n_u
+/// numbers, without forming Γ: the adjoint recursion v_k = W_k d_k + Aᵀv_{k+1} (v_{N+1} = 0,
+/// W_k = Q, W_N = P, both symmetric) gives out_i = Bᵀv_{i+1} for the free moves i < M − 1 and
+/// out_{M−1} = Bᵀ Σ_{t=M}^{N} v_t for the held one. The recursion stops at stage `k_min`
+/// (d_k = 0 below it), so only the moves i ≥ k_min − 1 are written. `work`: 3·n_x numbers.
+fn adjoint(md: &MpcModel, n: usize, m: usize, k_min: usize, d: &[f64], work: &mut [f64], out: &mut [f64]) {
+    let (nx, nu) = (md.a.nrows(), md.b.ncols());
+    let (v, rest) = work.split_at_mut(nx);
+    let (tmp, vsum) = rest.split_at_mut(nx);
+    v.fill(0.0);
+    vsum.fill(0.0);
+    let (a, b) = (md.a.as_slice(), md.b.as_slice());
+    let pterm = md.p.as_ref().unwrap_or(&md.q);
+    for k in (k_min.max(1)..=n).rev() {
+        let w = if k == n { pterm.as_slice() } else { md.q.as_slice() };
+        let dk = &d[(k - 1) * nx..k * nx];
+        // Column i of A is row i of Aᵀ; W is symmetric: contiguous columns throughout.
+        for i in 0..nx {
+            let (ai, wi) = (&a[i * nx..(i + 1) * nx], &w[i * nx..(i + 1) * nx]);
+            tmp[i] = ai.iter().zip(v.iter()).map(|(x, y)| x * y).sum::<f64>()
+                + wi.iter().zip(dk).map(|(x, y)| x * y).sum::<f64>();
+        }
+        v.copy_from_slice(tmp);
+        if k >= m {
+            for (s, x) in vsum.iter_mut().zip(v.iter()) {
+                *s += x;
+            }
+        } else {
+            // Move i = k − 1 < M − 1.
+            for c in 0..nu {
+                out[(k - 1) * nu + c] =
+                    b[c * nx..(c + 1) * nx].iter().zip(v.iter()).map(|(x, y)| x * y).sum();
+            }
+        }
+    }
+    for c in 0..nu {
+        out[(m - 1) * nu + c] = b[c * nx..(c + 1) * nx].iter().zip(vsum.iter()).map(|(x, y)| x * y).sum();
     }
 }

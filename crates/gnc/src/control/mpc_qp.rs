@@ -44,25 +44,30 @@ impl SparseRows {
 
 /// Lower Cholesky factor of a symmetric positive definite matrix in place (the lower triangle
 /// is read and overwritten; the strict upper triangle is left as it was); false when the
-/// matrix is not positive definite or not finite.
+/// matrix is not positive definite or not finite. Left-looking by columns, so every inner
+/// loop runs down a contiguous column of the column-major storage.
 pub(crate) fn cholesky_in_place(l: &mut DMatrix<f64>) -> bool {
     let n = l.nrows();
+    let data = l.as_mut_slice();
     for c in 0..n {
-        let mut s = l[(c, c)];
+        let (done, rest) = data.split_at_mut(c * n);
+        let col = &mut rest[..n];
         for k in 0..c {
-            s -= l[(c, k)] * l[(c, k)];
+            let lk = &done[k * n..(k + 1) * n];
+            let coef = lk[c];
+            if coef != 0.0 {
+                for (x, &y) in col[c..].iter_mut().zip(&lk[c..]) {
+                    *x -= coef * y;
+                }
+            }
         }
+        let s = col[c];
         if !(s > 0.0 && s.is_finite()) {
             return false;
         }
-        let dcc = s.sqrt();
-        l[(c, c)] = dcc;
-        for i in c + 1..n {
-            let mut v = l[(i, c)];
-            for k in 0..c {
-                v -= l[(i, k)] * l[(c, k)];
-            }
-            l[(i, c)] = v / dcc;
+        let inv = 1.0 / s.sqrt();
+        for x in &mut col[c..] {
+            *x *= inv;
         }
     }
     true
@@ -119,15 +124,27 @@ impl CondensedQp {
         if !cholesky_in_place(l) {
             return false;
         }
-        // Row k of J₀ = L⁻ᵀ is column k of L⁻¹: forward substitution L y = e_k.
+        // Row k of J₀ = L⁻ᵀ is column k of L⁻¹: forward substitution L y = e_k by columns of L
+        // (contiguous), y in J's storage as scratch, then copied into row k of J₀.
         self.j0.fill(0.0);
+        let ls = l.as_slice();
+        let y = self.j.as_mut_slice();
         for k in 0..n {
-            for i in k..n {
-                let mut v = if i == k { 1.0 } else { 0.0 };
-                for c in k..i {
-                    v -= l[(i, c)] * self.j0[(k, c)];
+            let y = &mut y[..n];
+            y.fill(0.0);
+            y[k] = 1.0;
+            for c in k..n {
+                let lc = &ls[c * n..(c + 1) * n];
+                let yc = y[c] / lc[c];
+                y[c] = yc;
+                if yc != 0.0 {
+                    for (yi, &li) in y[c + 1..].iter_mut().zip(&lc[c + 1..]) {
+                        *yi -= yc * li;
+                    }
                 }
-                self.j0[(k, i)] = v / l[(i, i)];
+            }
+            for i in k..n {
+                self.j0[(k, i)] = y[i];
             }
         }
         self.r.fill(0.0);

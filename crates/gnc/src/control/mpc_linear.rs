@@ -35,13 +35,17 @@
 //!
 //! `benches/mpc_linear.rs`: one step (numbers updated + QP solved) of a 6-state, 3-input
 //! system with input bounds and soft velocity bounds, M = N, over a 300-state closed-loop run
-//! that starts saturated; 2-core machine shared with two other builds, so ±30 %:
+//! that starts saturated; per-step times on a 2-core machine shared with two other builds
+//! (load 3–5), so the tails especially vary between runs:
 //!
 //! | backend | N = 10 median / p99 | N = 30 median / p99 |
 //! |---|---|---|
-//! | [`MpcSolver::CondensedActiveSet`] | 8 µs / 31 µs | 50 µs / 0.7 ms |
-//! | [`MpcSolver::DenseActiveSet`] | 40 µs / 0.15 ms | 0.45 ms / 11 ms |
-//! | [`MpcSolver::Clarabel`] | 0.9 ms / 5 ms | 13 ms / 25 ms |
+//! | [`MpcSolver::CondensedActiveSet`] | 8 µs / 31 µs | 49 µs / 0.7–4.6 ms |
+//! | [`MpcSolver::DenseActiveSet`] | 40–44 µs / 0.15–0.17 ms | 0.45–0.73 ms / 11–20 ms |
+//! | [`MpcSolver::Clarabel`] | 0.8–0.9 ms / 5–8 ms | 13–17 ms / 25–31 ms |
+//!
+//! With [`LinearMpc::set_model`] before every step (LTV), the condensed backend takes ≈ 70 µs
+//! at N = 10 and ≈ 0.6–1.3 ms at N = 30 (the rebuild of Γ, H and the factorisation dominates).
 //!
 //! The condensed QP has n_z = 33 or 93 variables; near the target few constraints are active
 //! and an active-set step costs a few O(n_z²) updates, where the interior point pays its

@@ -71,9 +71,11 @@ pub fn benchmark_cases() -> Vec<BenchmarkCase> {
         out.push(BenchmarkCase {
             id: 19 + k as u32,
             initial: InitialState::from_fractions(*s),
+            // The thesis's evaluation applies the force after each step from the first on, so it
+            // acts from the second world step.
             disturbances: Disturbances {
                 constant_force_n: [12.0, 0.0],
-                constant_force_from_s: 0.0,
+                constant_force_from_s: 1.0 / 60.0,
                 ..Disturbances::default()
             },
         });
@@ -82,8 +84,10 @@ pub fn benchmark_cases() -> Vec<BenchmarkCase> {
         out.push(BenchmarkCase {
             id: 22 + k as u32,
             initial: InitialState::from_fractions(*s),
+            // "At t = 1 s": the thesis's evaluation applies it after step 59, so it acts during
+            // the 60th world step, the one that ends at t = 1 s.
             disturbances: Disturbances {
-                pulses: vec![ForcePulse { time_s: 1.0, force_n: [2000.0, 0.0], steps: 1 }],
+                pulses: vec![ForcePulse { time_s: 59.0 / 60.0, force_n: [2000.0, 0.0], steps: 1 }],
                 ..Disturbances::default()
             },
         });

@@ -320,11 +320,8 @@ pub fn validate(reference: &Reference, preset: Preset) -> Result<Report, Validat
 /// An invalid configuration, or the environment refuses the recorded start.
 pub fn validate_with(reference: &Reference, cfg: &EnvConfig) -> Result<Report, ValidateError> {
     let wrap = |source| ValidateError::Env { file: reference.file.clone(), source };
-    let cfg = EnvConfig {
-        observation: ObservationMode::Thesis,
-        disturbances: Default::default(),
-        ..cfg.clone()
-    };
+    let cfg =
+        EnvConfig { observation: ObservationMode::Thesis, disturbances: Default::default(), ..cfg.clone() };
     let mut env = RocketEnv::new(cfg).map_err(wrap)?;
     let opts = ResetOptions { recorded: Some(reference.start(0)), ..ResetOptions::default() };
     let (obs, _) = env.reset(Some(0), Some(&opts)).map_err(wrap)?;

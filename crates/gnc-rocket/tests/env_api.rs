@@ -259,18 +259,25 @@ fn every_benchmark_case_starts_where_the_spec_says() {
         for k in 2..6 {
             assert!((i.state[k] - f[k]).abs() < 1e-5, "case {} component {k}: {}", c.id, i.state[k]);
         }
-        // The constant force acts from the first step; the pulse only at t = 1 s.
-        let s = env.step(&[0.0, 0.0, 0.0]).unwrap();
-        let expect = if (19..=21).contains(&c.id) { [12.0, 0.0] } else { [0.0, 0.0] };
-        assert_eq!(s.info.disturbance_n, expect, "case {}", c.id);
+        // As the thesis's evaluation: the constant force acts from the second step, the pulse
+        // only in the 60th.
+        let mut f = vec![];
+        for _ in 0..61 {
+            f.push(env.step(&[0.6, 0.0, 0.0]).unwrap().info.disturbance_n[0]);
+        }
+        let constant = (19..=21).contains(&c.id);
+        assert_eq!((f[0], f[1]), if constant { (0.0, 12.0) } else { (0.0, 0.0) }, "case {}", c.id);
+        let pulse = if (22..=24).contains(&c.id) { 2000.0 } else { f[1] };
+        assert_eq!((f[58], f[59], f[60]), (f[1], pulse, f[1]), "case {}", c.id);
     }
     // Thesis preset: the original's protocol shares the body's momentum with the legs and the
-    // nozzle (30.58 kg in all, 25.22 kg moving): ż = −15 reads about −13.3 m/s at step 0.
+    // nozzle (30.58 kg in all, 25.22 kg moving): ż = −15 reads about −13.3 m/s at step 0, and a
+    // little less when the body was turned alone (the joints' snap takes some: −12.9 at 10°).
     let mut env = RocketEnv::new(EnvConfig::default()).unwrap();
     for c in benchmark_cases() {
         env.reset(Some(0), Some(&c.reset_options())).unwrap();
         let b = env.world().bodies_state().body;
         let want = if c.initial.vz_m_s == -15.0 { -13.3 } else { -16.85 };
-        assert!((b.vz - want).abs() < 0.15, "case {}: {}", c.id, b.vz);
+        assert!(b.vz > want - 0.1 && b.vz < want + 0.45, "case {}: {}", c.id, b.vz);
     }
 }

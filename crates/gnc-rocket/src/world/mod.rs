@@ -720,7 +720,8 @@ impl RocketWorld {
     fn clearance(&self, q: [f64; 2], margin: f64, deck: [f64; 4]) -> [f64; 2] {
         let (dx, dz) = (q[0] - deck[0], q[1] - deck[1]);
         let u = [deck[2] * dx + deck[3] * dz, -deck[3] * dx + deck[2] * dz];
-        let over = u[0].abs() <= 0.5 * self.wp.deck_width_m() + margin && u[1] >= -(self.wp.deck_thickness_m + margin);
+        let over = u[0].abs() <= 0.5 * self.wp.deck_width_m() + margin
+            && u[1] >= -(self.wp.deck_thickness_m + margin);
         let sx = self.wp.width_m / 33.0;
         let prof = &crate::params::SEA_PROFILE_M;
         let x = (q[0] / sx).clamp(0.0, 33.0);
@@ -743,8 +744,16 @@ impl RocketWorld {
         let parts = [
             self.corners(self.h.legs[0], leg_half, [0.0, 0.0]),
             self.corners(self.h.legs[1], leg_half, [0.0, 0.0]),
-            self.corners(self.h.body, [0.5 * vp.body_width_m, 0.5 * vp.body_height_m], [0.0, 0.5 * vp.body_height_m]),
-            self.corners(self.h.nozzle, [0.5 * vp.nozzle_width_m, 0.5 * vp.nozzle_length_m], [0.0, 0.5 * vp.nozzle_length_m]),
+            self.corners(
+                self.h.body,
+                [0.5 * vp.body_width_m, 0.5 * vp.body_height_m],
+                [0.0, 0.5 * vp.body_height_m],
+            ),
+            self.corners(
+                self.h.nozzle,
+                [0.5 * vp.nozzle_width_m, 0.5 * vp.nozzle_length_m],
+                [0.0, 0.5 * vp.nozzle_length_m],
+            ),
         ];
         let b = &self.bodies[self.h.barge];
         let (t, r) = (b.translation(), b.rotation());

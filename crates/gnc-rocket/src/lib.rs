@@ -48,6 +48,7 @@
 
 pub mod bench;
 pub mod cases;
+pub mod controllers;
 pub mod env;
 pub mod model;
 pub mod params;

@@ -124,3 +124,44 @@ fn bad_reference_files_are_clear_errors() {
     let r = Reference::parse("x.csv", &format!("{header}\n{row}\n")).unwrap();
     assert!(validate(&r, Preset::Thesis).unwrap_err().to_string().contains("recorded"));
 }
+
+#[test]
+fn the_thesis_pid_lands_as_it_did_on_the_original() {
+    let Some(dir) = reference_dir() else { return };
+    let path = dir.join("../original_controllers.json");
+    let orig: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let per = &orig["results"]["pid"]["zero"]["per_test"];
+    let cfg = EnvConfig { observation: gnc_rocket::env::ObservationMode::Thesis, ..EnvConfig::default() };
+    let mut env = RocketEnv::new(cfg).unwrap();
+    let mut same = 0;
+    for case in benchmark_cases() {
+        let (obs, _) = env.reset(Some(0), Some(&case.reset_options())).unwrap();
+        let mut pid = gnc_rocket::controllers::thesis_pid::ThesisPid::default();
+        let mut s: [f64; 8] = obs.as_slice().try_into().unwrap();
+        let mut info = None;
+        // The thesis evaluation stops at done or after 1001 steps.
+        for _ in 0..=1000 {
+            let st = env.step(&pid.act(&s)).unwrap();
+            s = st.obs.as_slice().try_into().unwrap();
+            let done = st.terminated;
+            info = Some(st.info);
+            if done {
+                break;
+            }
+        }
+        let i = info.unwrap();
+        let verdict = i64::from(s[6] > 0.5) + i64::from(s[7] > 0.5) - 1;
+        let o = &per[case.id as usize - 1];
+        let (x0, f0) = (o["final_state_world"]["x"].as_f64().unwrap(), o["fuel_used"].as_f64().unwrap());
+        let x = env.world().bodies_state().body.x;
+        eprintln!(
+            "test {}: verdict {verdict}/{}, x {x:.2}/{x0:.2}, fuel {:.3}/{f0:.3}",
+            case.id, o["landed"], i.fuel_used_kg
+        );
+        same += usize::from(Some(verdict) == o["landed"].as_i64());
+        // The closed loop follows the original's: where the vehicle ends up and the fuel it took.
+        assert!((x - x0).abs() < 1.0, "test {}: final x {x} vs {x0}", case.id);
+        assert!((i.fuel_used_kg - f0).abs() < 0.05 * f0, "test {}: fuel {} vs {f0}", case.id, i.fuel_used_kg);
+    }
+    assert!(same >= 20, "same thesis verdict in only {same}/24 tests");
+}

@@ -15,6 +15,8 @@
 //! - [`harness`]: the plant and the estimator as blocks of `gnc::sim::harness` (the seed's
 //!   Fig. 7 closed loop).
 //! - [`scenario`]: the `tether-estimation` scenario (run on the harness); [`plot`]: a small SVG line-plot writer.
+//! - [`retrieval_loop`]: the `tether-retrieval` scenario, the seed's Fig. 6/7 closed loop —
+//!   multibody truth, sensors, CKF and the pseudospectral NMPC on the harness.
 //! - [`bench`](mod@bench): the estimator figures of `gnc bench`; the retrieval benchmark of the seed's
 //!   section 5.4 lives in `retrieval` and `bench_ocp`.
 #![deny(missing_docs)]
@@ -27,6 +29,7 @@ pub mod multibody;
 pub mod params;
 pub mod plot;
 pub mod retrieval;
+pub mod retrieval_loop;
 pub mod rigid;
 pub mod scenario;
 pub mod sensors;

@@ -6,6 +6,7 @@ use crate::cart_pendulum::CartPendulumScenario;
 use gnc::config::InvalidField;
 use gnc::sim::output::{OutputSet, RunSummary};
 use gnc_rocket::scenario::{FreefallScenario, HoverScenario};
+use gnc_tether::retrieval_loop::TetherRetrieval;
 use gnc_tether::scenario::TetherEstimation;
 use serde::Deserialize;
 use std::path::Path;
@@ -16,6 +17,7 @@ pub const BUILTIN: &[(&str, &str)] = &[
     ("rocket-freefall.toml", include_str!("../../../scenarios/rocket-freefall.toml")),
     ("rocket-hover.toml", include_str!("../../../scenarios/rocket-hover.toml")),
     ("tether-estimation.toml", include_str!("../../../scenarios/tether-estimation.toml")),
+    ("tether-retrieval.toml", include_str!("../../../scenarios/tether-retrieval.toml")),
 ];
 
 fn default_seed() -> u64 {
@@ -38,6 +40,8 @@ struct ScenarioFile {
     rocket_hover: Option<HoverScenario>,
     #[serde(rename = "tether-estimation")]
     tether_estimation: Option<TetherEstimation>,
+    #[serde(rename = "tether-retrieval")]
+    tether_retrieval: Option<TetherRetrieval>,
 }
 
 /// A scenario's kind and its parameters.
@@ -50,10 +54,13 @@ pub enum Kind {
     RocketHover(Box<HoverScenario>),
     /// Tether state estimation: multibody truth, three sensors, a Kalman filter.
     TetherEstimation(Box<TetherEstimation>),
+    /// Tether retrieval under the real-time NMPC: multibody truth, three sensors, CKF.
+    TetherRetrieval(Box<TetherRetrieval>),
 }
 
 /// All kind table names, for error messages.
-pub const KINDS: &[&str] = &["cart-pendulum", "rocket-freefall", "rocket-hover", "tether-estimation"];
+pub const KINDS: &[&str] =
+    &["cart-pendulum", "rocket-freefall", "rocket-hover", "tether-estimation", "tether-retrieval"];
 
 impl Kind {
     /// The kind's table name.
@@ -63,6 +70,7 @@ impl Kind {
             Kind::RocketFreefall(_) => "rocket-freefall",
             Kind::RocketHover(_) => "rocket-hover",
             Kind::TetherEstimation(_) => "tether-estimation",
+            Kind::TetherRetrieval(_) => "tether-retrieval",
         }
     }
     fn validate(&self) -> Result<(), InvalidField> {
@@ -71,6 +79,7 @@ impl Kind {
             Kind::RocketFreefall(s) => s.validate(),
             Kind::RocketHover(s) => s.validate(),
             Kind::TetherEstimation(s) => s.validate(),
+            Kind::TetherRetrieval(s) => s.validate(),
         }
     }
     /// Set the rocket world's behaviour preset; false (and nothing changed) for other kinds.
@@ -78,7 +87,7 @@ impl Kind {
         match self {
             Kind::RocketFreefall(s) => s.env.preset = p,
             Kind::RocketHover(s) => s.env.preset = p,
-            Kind::CartPendulum(_) | Kind::TetherEstimation(_) => return false,
+            Kind::CartPendulum(_) | Kind::TetherEstimation(_) | Kind::TetherRetrieval(_) => return false,
         }
         true
     }
@@ -93,6 +102,7 @@ impl Kind {
             Kind::RocketFreefall(s) => s.run(name, seed),
             Kind::RocketHover(s) => s.run(name, seed),
             Kind::TetherEstimation(s) => s.run(name, seed),
+            Kind::TetherRetrieval(s) => s.run(name, seed),
         }
     }
 }
@@ -195,6 +205,9 @@ pub fn parse(origin: &str, text: &str) -> Result<Scenario, LoadError> {
     }
     if let Some(s) = file.tether_estimation {
         kinds.push(Kind::TetherEstimation(Box::new(s)));
+    }
+    if let Some(s) = file.tether_retrieval {
+        kinds.push(Kind::TetherRetrieval(Box::new(s)));
     }
     if kinds.len() != 1 {
         return Err(LoadError(format!(

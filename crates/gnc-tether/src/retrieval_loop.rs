@@ -247,7 +247,7 @@ impl Controller for NmpcBlock<'_> {
         // ulp before that, which would leave the plan due at τ_{i+1} pending past its time.
         let dtau = self.nmpc.settings().sample_time;
         let tau = match self.last_tau {
-            Some(last) if (self.n * t - (last + dtau)).abs() <= 1e-9 * dtau => last + dtau,
+            Some(last) if (self.n * t - (last + dtau)).abs() <= 1e-6 * dtau => last + dtau,
             _ => self.n * t,
         };
         self.last_tau = Some(tau);

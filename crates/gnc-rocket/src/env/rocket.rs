@@ -277,7 +277,7 @@ impl RocketEnv {
                 data[6] = f64::from(u8::from(c.left_leg));
                 data[7] = f64::from(u8::from(c.right_leg));
                 data[8] = self.world.fuel_kg();
-                data[9] = self.world.vehicle_mass().mass_kg;
+                data[9] = self.world.vehicle_mass_kg();
                 Obs { data, len: 10 }
             }
             ObservationMode::Thesis => {
@@ -317,7 +317,7 @@ impl RocketEnv {
             contacts: c,
             fuel_kg: self.world.fuel_kg(),
             fuel_used_kg: used,
-            mass_kg: self.world.vehicle_mass().mass_kg,
+            mass_kg: self.world.vehicle_mass_kg(),
             thrust,
             disturbance_n: f,
             clipped: flags[0],

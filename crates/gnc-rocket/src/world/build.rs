@@ -42,11 +42,13 @@ impl RocketWorld {
         let mut joints = ImpulseJointSet::new();
         let vg = InteractionGroups::new(VEHICLE, SCENERY, InteractionTestMode::And);
         let sg = InteractionGroups::new(SCENERY, VEHICLE, InteractionTestMode::And);
-        let dynamic = || RigidBodyBuilder::dynamic().can_sleep(false).ccd_enabled(true);
+        // Continuous collision for the legs, which meet the deck first and fast (23 m/s in the
+        // free falls: 0.4 m a step against a 0.2 m slab).
+        let dynamic = |ccd: bool| RigidBodyBuilder::dynamic().can_sleep(false).ccd_enabled(ccd);
 
         // Body: its collider carries no mass; the mass properties are set from the fuel state.
         let (bw, bh) = (vp.body_width_m, vp.body_height_m);
-        let body = bodies.insert(dynamic().translation(v2(origin_x, origin_z)).build());
+        let body = bodies.insert(dynamic(false).translation(v2(origin_x, origin_z)).build());
         colliders.insert_with_parent(
             friction(ColliderBuilder::cuboid((bw / 2.0) as f32, (bh / 2.0) as f32), vp.body_friction)
                 .translation(v2(0.0, bh / 2.0))
@@ -72,7 +74,10 @@ impl RocketWorld {
             let ra = rotate(alpha, anchor);
             let c = [hinge[0] - ra[0], hinge[1] - ra[1]];
             let leg = bodies.insert(
-                dynamic().translation(v2(origin_x + c[0], origin_z + c[1])).rotation(alpha as f32).build(),
+                dynamic(true)
+                    .translation(v2(origin_x + c[0], origin_z + c[1]))
+                    .rotation(alpha as f32)
+                    .build(),
             );
             colliders.insert_with_parent(
                 friction(ColliderBuilder::cuboid((lw / 2.0) as f32, (ll / 2.0) as f32), vp.leg_friction)
@@ -99,7 +104,7 @@ impl RocketWorld {
 
         // Nozzle: origin at its base, pivot `nozzle_pivot_m` up it at the body origin.
         let (nw, nl, np) = (vp.nozzle_width_m, vp.nozzle_length_m, vp.nozzle_pivot_m);
-        let nozzle = bodies.insert(dynamic().translation(v2(origin_x, origin_z - np)).build());
+        let nozzle = bodies.insert(dynamic(false).translation(v2(origin_x, origin_z - np)).build());
         colliders.insert_with_parent(
             friction(ColliderBuilder::cuboid((nw / 2.0) as f32, (nl / 2.0) as f32), vp.body_friction)
                 .translation(v2(0.0, nl / 2.0))

@@ -502,6 +502,11 @@ impl RocketWorld {
         }
     }
 
+    /// Total mass of the four vehicle bodies, kg.
+    pub fn vehicle_mass_kg(&self) -> f64 {
+        self.vehicle_handles().iter().map(|h| f64::from(self.bodies[*h].mass())).sum()
+    }
+
     fn vehicle_handles(&self) -> [RigidBodyHandle; 4] {
         [self.h.body, self.h.legs[0], self.h.legs[1], self.h.nozzle]
     }

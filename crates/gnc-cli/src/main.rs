@@ -4,6 +4,7 @@
 
 mod bench;
 mod cart_pendulum;
+mod cmd_eval;
 mod cmd_replay;
 mod cmd_solve;
 mod cmd_validate;
@@ -48,6 +49,9 @@ enum Command {
     Solve(cmd_solve::SolveArgs),
     /// Turn a saved rocket episode (replay.json) into an animated HTML page.
     Replay(cmd_replay::ReplayArgs),
+    /// Evaluate a landing controller on the rocket cases (both verdicts, touchdown speeds, fuel,
+    /// cost, control time), with a replay per case.
+    Eval(cmd_eval::EvalArgs),
     /// Re-simulate a recorded trajectory and compare (e.g. the original thesis simulator's).
     #[command(subcommand)]
     Validate(cmd_validate::ValidateWhat),
@@ -78,6 +82,7 @@ fn main() -> ExitCode {
         Command::Solve(args) => code(cmd_solve::run(&args)),
         Command::Replay(args) => code(cmd_replay::run(&args)),
         Command::Validate(what) => code(cmd_validate::run(&what)),
+        Command::Eval(args) => code(cmd_eval::run(&args)),
         Command::Scenarios => {
             for (f, text) in scenario::BUILTIN {
                 match scenario::parse(f, text) {

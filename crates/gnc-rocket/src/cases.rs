@@ -167,6 +167,39 @@ pub fn dispersed_cases(seed: u64, n: usize, d: &Dispersion) -> Vec<BenchmarkCase
         .collect()
 }
 
+/// `n` cases drawn over the thesis envelope (`gnc eval --cases dispersed:N:SEED`), from the
+/// stream "rocket.envelope" of `seed`: x/W ∈ [0.25, 0.75], z/H ∈ [0.8, 1], ẋ ∈ [−4, 4] m/s,
+/// ż ∈ [−20, −12] m/s, θ ∈ ±12°, θ̇ ∈ ±0.2 rad/s, a constant sideways force of up to ±20 N from
+/// the second step and one sideways pulse of up to ±2000 N for one step at a time in
+/// [0.5, 3] s. Case k is numbered k + 1 and depends only on (seed, k).
+pub fn envelope_cases(seed: u64, n: usize) -> Vec<BenchmarkCase> {
+    (0..n)
+        .map(|k| {
+            let mut rng = gnc::rng::stream(seed, &format!("rocket.envelope.{k}"));
+            let mut u = |a: f64, b: f64| rng.random_range(a..=b);
+            let d12 = 12f64.to_radians();
+            let s = [u(0.25, 0.75), u(0.8, 1.0), u(-4.0, 4.0), u(-20.0, -12.0), u(-d12, d12), u(-0.2, 0.2)];
+            let side = u(-20.0, 20.0);
+            let (pulse_t, pulse_f) = (u(0.5, 3.0), u(-2000.0, 2000.0));
+            BenchmarkCase {
+                id: k as u32 + 1,
+                initial: InitialState::from_fractions(s),
+                disturbances: Disturbances {
+                    constant_force_n: [side, 0.0],
+                    constant_force_from_s: 1.0 / 60.0,
+                    // On the 60 Hz step grid, as the thesis's pulse.
+                    pulses: vec![ForcePulse {
+                        time_s: (pulse_t * 60.0).round() / 60.0,
+                        force_n: [pulse_f, 0.0],
+                        steps: 1,
+                    }],
+                    ..Disturbances::default()
+                },
+            }
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -182,6 +215,22 @@ mod tests {
         assert_eq!(c[23].disturbances.pulses[0].force_n, [2000.0, 0.0]);
         assert_eq!(c[23].initial, c[20].initial);
         assert!(c[..18].iter().all(|c| c.disturbances == Disturbances::default()));
+    }
+
+    #[test]
+    fn envelope_cases_are_seeded_bounded_and_prefix_stable() {
+        let a = envelope_cases(3, 50);
+        assert_eq!(a, envelope_cases(3, 50));
+        assert_eq!(a[..10], envelope_cases(3, 10)[..]);
+        assert_ne!(a, envelope_cases(4, 50));
+        for c in &a {
+            let f = c.initial.to_fractions();
+            assert!((0.25..=0.75).contains(&f[0]) && (0.8..=1.0).contains(&f[1]));
+            assert!(f[2].abs() <= 4.0 && (-20.0..=-12.0).contains(&f[3]));
+            assert!(f[4].abs() <= 12f64.to_radians() + 1e-12 && f[5].abs() <= 0.2);
+            assert!(c.disturbances.constant_force_n[0].abs() <= 20.0);
+            assert!(c.disturbances.pulses[0].force_n[0].abs() <= 2000.0);
+        }
     }
 
     #[test]

@@ -50,6 +50,7 @@ pub mod bench;
 pub mod cases;
 pub mod controllers;
 pub mod env;
+pub mod eval;
 pub mod model;
 pub mod params;
 pub mod replay;

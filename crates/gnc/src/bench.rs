@@ -137,6 +137,22 @@ pub fn time_runs<R>(
     }
 }
 
+/// A figure from per-call times measured elsewhere (seconds each; e.g. the control steps of a
+/// closed loop, timed one by one): median and p99 in `unit`. An empty set gives zeros.
+pub fn from_samples(name: &str, unit: Unit, mut samples_s: Vec<f64>) -> Figure {
+    if samples_s.is_empty() {
+        return Figure { name: name.into(), median: 0.0, unit, p99: Some(0.0) };
+    }
+    samples_s.sort_by(f64::total_cmp);
+    let s = unit.scale_from_s();
+    Figure {
+        name: name.into(),
+        median: percentile(&samples_s, 0.5) * s,
+        unit,
+        p99: Some(percentile(&samples_s, 0.99) * s),
+    }
+}
+
 /// A throughput figure from a count of steps done in a measured time.
 pub fn throughput(name: &str, steps: u64, elapsed: Duration) -> Figure {
     Figure {

@@ -88,3 +88,18 @@ impl ThesisPid {
         [fe, fs, psi]
     }
 }
+
+impl super::LandingController for ThesisPid {
+    fn name(&self) -> &'static str {
+        "thesis-pid"
+    }
+
+    fn reset(&mut self, _input: &super::ControlInput) {
+        *self = Self::default();
+    }
+
+    /// On the thesis observation, whatever the environment's observation mode.
+    fn act(&mut self, input: &super::ControlInput) -> [f64; 3] {
+        ThesisPid::act(self, &input.state_n)
+    }
+}

@@ -200,6 +200,15 @@ impl Pid {
         }
     }
 
+    /// Change the output limits (output units; e.g. a thrust range that moves with the mass).
+    /// A NaN or crossed pair is ignored.
+    pub fn set_limits(&mut self, u_min: f64, u_max: f64) {
+        if u_min <= u_max {
+            self.s.u_min = u_min;
+            self.s.u_max = u_max;
+        }
+    }
+
     /// One sample: set point `r`, measurement `y` (same units); returns the saturated output.
     /// The first call after [`Pid::new`] or [`Pid::reset`] has no derivative term (no previous
     /// sample to difference).

@@ -1,0 +1,146 @@
+//! `gnc eval --controller pid|thesis-pid|lqr|mpc [--cases thesis|dispersed:N[:SEED]]
+//! [--preset thesis|physical] [--deck committed|wide] [--out DIR] [--json]`: run a landing
+//! controller on the cases in parallel, print a table per case and a summary (or one JSON
+//! object), and write a replay per case (`DIR/case-NN.json` and `.html`).
+
+use gnc::sim::output::OutputSet;
+use gnc_rocket::controllers::ControllerKind;
+use gnc_rocket::eval::{CaseSet, Deck, EvalOptions, EvalReport, evaluate};
+use gnc_rocket::params::Preset;
+use std::path::PathBuf;
+
+/// Arguments of `gnc eval`.
+#[derive(Clone, Debug, PartialEq, Eq, clap::Args)]
+pub struct EvalArgs {
+    /// The controller: pid (designed by root locus), thesis-pid (the thesis's gains), lqr, mpc.
+    #[arg(long, default_value = "mpc")]
+    pub controller: String,
+    /// The cases: thesis (the 24) or dispersed:N[:SEED] (N drawn over the thesis envelope).
+    #[arg(long, default_value = "thesis")]
+    pub cases: String,
+    /// Behaviour preset of the world: thesis or physical.
+    #[arg(long, default_value = "thesis")]
+    pub preset: String,
+    /// Barge deck: committed (0.35–0.65 W, the original's code) or wide (0.27–0.73 W).
+    #[arg(long, default_value = "committed")]
+    pub deck: String,
+    /// Where the replays go (`OUT/eval-<controller>-<preset>/`); nothing is written with --no-replays.
+    #[arg(long, default_value = "gnc-out")]
+    pub out: PathBuf,
+    /// Do not write replays.
+    #[arg(long)]
+    pub no_replays: bool,
+    /// Print one JSON object instead of the table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn parse(a: &EvalArgs) -> Result<EvalOptions, String> {
+    let e = |e: gnc::config::InvalidField| format!("--{e}");
+    Ok(EvalOptions {
+        controller: ControllerKind::parse(&a.controller).map_err(e)?,
+        preset: Preset::parse(&a.preset).map_err(e)?,
+        cases: CaseSet::parse(&a.cases).map_err(e)?,
+        deck: Deck::parse(&a.deck).map_err(e)?,
+        record: !a.no_replays,
+        ..EvalOptions::default()
+    })
+}
+
+fn print_table(r: &EvalReport) {
+    println!("{} on {} cases, {} preset, {:?} deck", r.controller, r.case_set, r.preset, r.deck);
+    println!(
+        "{:>4} {:>8} {:>7} {:<16} {:>7} {:>7} {:>6} {:>7} {:>5} {:>6} {:>4} {:>8}",
+        "case",
+        "thesis",
+        "strict",
+        "why not",
+        "td vz",
+        "td vx",
+        "fuel",
+        "cost",
+        "steps",
+        "x",
+        "fb",
+        "µs/step"
+    );
+    let f = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.2}"));
+    for c in &r.cases {
+        let verdict = serde_json::to_value(c.thesis_verdict).ok().and_then(|v| v.as_str().map(String::from));
+        let why = c
+            .strict_failure
+            .and_then(|w| serde_json::to_value(w).ok())
+            .and_then(|v| v.as_str().map(String::from))
+            .unwrap_or_default();
+        println!(
+            "{:>4} {:>8} {:>7} {:<16} {:>7} {:>7} {:>6.3} {:>7.3} {:>5} {:>6.2} {:>4} {:>8.1}",
+            c.case,
+            verdict.unwrap_or_default(),
+            if c.strict_landed { "landed" } else { "no" },
+            why,
+            f(c.touchdown_vz),
+            f(c.touchdown_vx),
+            c.fuel,
+            c.final_cost,
+            c.steps,
+            c.final_x_m,
+            c.fallbacks,
+            c.control_us_median
+        );
+    }
+    let s = &r.summary;
+    println!(
+        "landed: thesis verdict {}/{}, strict {}/{}; fallbacks {}; control time per step median {:.1} µs, p99 {:.1} µs",
+        s.thesis_landed,
+        s.cases,
+        s.strict_landed,
+        s.cases,
+        s.fallbacks,
+        s.control_us_median,
+        s.control_us_p99
+    );
+}
+
+/// Run `gnc eval`: the exit code (0 evaluated; 1 a case could not run; 2 bad arguments).
+pub fn run(a: &EvalArgs) -> i32 {
+    let opts = match parse(a) {
+        Ok(o) => o,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return 2;
+        }
+    };
+    let n = opts.cases.cases().len();
+    if !a.json {
+        eprintln!("evaluating {} on {n} cases …", opts.controller.name());
+    }
+    let (report, replays) = match evaluate(&opts) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return 1;
+        }
+    };
+    if opts.record {
+        let dir = a.out.join(format!("eval-{}-{}", opts.controller.name(), opts.preset.name()));
+        let mut files = OutputSet::new();
+        for (c, ep) in report.cases.iter().zip(&replays) {
+            files.add(format!("case-{:02}.json", c.case), ep.to_json());
+            files.add(format!("case-{:02}.html", c.case), gnc_rocket::replay::to_html(ep));
+        }
+        files.add("eval.json", serde_json::to_string_pretty(&report).expect("serialisable") + "\n");
+        if let Err(e) = files.commit(&dir) {
+            eprintln!("error: writing results: {e}");
+            return 1;
+        }
+        if !a.json {
+            eprintln!("replays and eval.json in {}", dir.display());
+        }
+    }
+    if a.json {
+        println!("{}", serde_json::to_string(&report).expect("serialisable"));
+    } else {
+        print_table(&report);
+    }
+    0
+}

@@ -1,5 +1,6 @@
 //! Evaluate one controller on the thesis cases and print one line per case:
-//! `cargo run --release -p gnc-rocket --example eval_cases -- mpc [thesis|physical]`.
+//! `cargo run --release -p gnc-rocket --example eval_cases -- mpc [thesis|physical] [DESIGN-JSON]`
+//! (DESIGN-JSON: e.g. `'{"mpc": {"horizon": 30}}'`).
 use gnc_rocket::controllers::ControllerKind;
 use gnc_rocket::eval::{EvalOptions, evaluate};
 use gnc_rocket::params::Preset;
@@ -8,7 +9,11 @@ fn main() -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
     let mut args = std::env::args().skip(1);
     let controller = ControllerKind::parse(&args.next().unwrap_or_else(|| "mpc".into()))?;
     let preset = Preset::parse(&args.next().unwrap_or_else(|| "thesis".into()))?;
-    let (r, _) = evaluate(&EvalOptions { controller, preset, ..EvalOptions::default() })?;
+    let designs = match args.next() {
+        Some(j) => serde_json::from_str(&j)?,
+        None => Default::default(),
+    };
+    let (r, _) = evaluate(&EvalOptions { controller, preset, designs, ..EvalOptions::default() })?;
     for c in &r.cases {
         println!(
             "case {:2}: {:?} strict {} {:?} td ({:?}, {:?}) fuel {:.2} cost {:.2} steps {} end {:?} fb {} x {:.2}",

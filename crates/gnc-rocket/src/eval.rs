@@ -15,7 +15,7 @@
 //! ```
 
 use crate::cases::{BenchmarkCase, MAX_STEPS, benchmark_cases, envelope_cases};
-use crate::controllers::{ControlInput, ControllerError, ControllerKind};
+use crate::controllers::{ControlInput, ControllerError, ControllerKind, Designs};
 use crate::env::{Env, EnvConfig, EnvError, RocketEnv, TimeLimit};
 use crate::params::Preset;
 use crate::replay::Episode;
@@ -131,6 +131,8 @@ pub struct EvalOptions {
     pub record: bool,
     /// Threads (0 = rayon's default).
     pub threads: usize,
+    /// The controllers' designs (default: their defaults).
+    pub designs: Designs,
 }
 
 impl Default for EvalOptions {
@@ -143,6 +145,7 @@ impl Default for EvalOptions {
             max_steps: MAX_STEPS,
             record: false,
             threads: 0,
+            designs: Designs::default(),
         }
     }
 }
@@ -257,7 +260,7 @@ pub fn run_case(
     case: &BenchmarkCase,
 ) -> Result<(CaseResult, Vec<f64>, Option<Episode>), EvalError> {
     let env_err = |source| EvalError::Env { case: case.id, source };
-    let mut ctl = opts.controller.build(cfg)?;
+    let mut ctl = opts.controller.build_with(cfg, &opts.designs)?;
     let mut env = TimeLimit::new(RocketEnv::new(cfg.clone()).map_err(env_err)?, opts.max_steps);
     let (_, mut info) = env.reset(Some(u64::from(case.id)), Some(&case.reset_options())).map_err(env_err)?;
     ctl.reset(&ControlInput::new(env.inner.world(), &info));

@@ -28,6 +28,9 @@ pub struct LqrDesign {
     pub discrete: bool,
     /// How far ahead of the current state the reference is taken, s (default 0.3).
     pub lead_s: f64,
+    /// The lateral position and speed errors fed to the gain are clamped to ± this (m, m/s;
+    /// default 1).
+    pub max_lateral_error_m: f64,
     /// Design constants (default measured).
     pub constants: DesignConstants,
     /// The descent reference.
@@ -41,6 +44,7 @@ impl Default for LqrDesign {
             r: [1.0, 1.0, 4.0],
             discrete: true,
             lead_s: 0.3,
+            max_lateral_error_m: 1.0,
             constants: DesignConstants::Measured,
             profile: DescentProfile::default(),
         }
@@ -78,6 +82,8 @@ impl LandingLqr {
             "numbers > 0",
         )?;
         check(design.lead_s.is_finite() && design.lead_s >= 0.0, "lead_s", design.lead_s, "a number >= 0")?;
+        let m = design.max_lateral_error_m;
+        check(m > 0.0, "max_lateral_error_m", m, "a number > 0")?;
         design.profile.validate().map_err(|e| e.within("profile"))?;
         let act = Actuators::new(cfg.preset, &cfg.vehicle);
         let scale = [act.main_full_n(), act.side_full_n(), cfg.vehicle.gimbal_limit_rad];
@@ -146,7 +152,17 @@ impl LandingController for LandingLqr {
         let p = &self.design.profile;
         let r = p.reference(&input.state, self.h_td_m, self.design.lead_s);
         let a = p.acceleration(&input.state, self.h_td_m, self.design.lead_s);
-        let e = SVector::<f64, 6>::from_fn(|i, _| input.state[i] - r[i]);
+        // Saturated position and speed errors (a standard guard for an unconstrained law): far
+        // from the target the LQR asks for a bounded tilt instead of a tumble.
+        let lim = [
+            self.design.max_lateral_error_m,
+            f64::INFINITY,
+            self.design.max_lateral_error_m,
+            f64::INFINITY,
+            f64::INFINITY,
+            f64::INFINITY,
+        ];
+        let e = SVector::<f64, 6>::from_fn(|i, _| (input.state[i] - r[i]).clamp(-lim[i], lim[i]));
         let du = -(self.gain * e);
         let th = input.state[4];
         let u = [

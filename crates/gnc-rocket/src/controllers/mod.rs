@@ -98,6 +98,19 @@ pub enum ControllerError {
     Design(String),
 }
 
+/// The designs of the designed controllers (`gnc eval --design FILE.toml` reads one: tables
+/// `[pid]`, `[lqr]`, `[mpc]`, each field optional with the documented defaults).
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Designs {
+    /// The designed PID.
+    pub pid: pid::PidDesign,
+    /// The LQR.
+    pub lqr: lqr::LqrDesign,
+    /// The MPC.
+    pub mpc: mpc::MpcDesign,
+}
+
 /// The controllers `gnc eval` knows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -141,11 +154,23 @@ impl ControllerKind {
     /// # Errors
     /// A design that cannot be built (e.g. a Riccati equation without a stabilising solution).
     pub fn build(self, cfg: &EnvConfig) -> Result<Box<dyn LandingController>, ControllerError> {
+        self.build_with(cfg, &Designs::default())
+    }
+
+    /// A controller of this kind with the design of `designs` for environments of `cfg`.
+    ///
+    /// # Errors
+    /// As [`Self::build`].
+    pub fn build_with(
+        self,
+        cfg: &EnvConfig,
+        designs: &Designs,
+    ) -> Result<Box<dyn LandingController>, ControllerError> {
         Ok(match self {
-            Self::Pid => Box::new(pid::DesignedPid::new(pid::PidDesign::default(), cfg)?),
+            Self::Pid => Box::new(pid::DesignedPid::new(designs.pid.clone(), cfg)?),
             Self::ThesisPid => Box::new(thesis_pid::ThesisPid::default()),
-            Self::Lqr => Box::new(lqr::LandingLqr::new(lqr::LqrDesign::default(), cfg)?),
-            Self::Mpc => Box::new(mpc::LandingMpc::new(mpc::MpcDesign::default(), cfg)?),
+            Self::Lqr => Box::new(lqr::LandingLqr::new(designs.lqr.clone(), cfg)?),
+            Self::Mpc => Box::new(mpc::LandingMpc::new(designs.mpc.clone(), cfg)?),
         })
     }
 }

@@ -19,6 +19,21 @@
 //! A QP that fails (infeasible terminal constraint, iteration limit) keeps the previous plan
 //! shifted by one step ([`LandingController::fallbacks`] counts them). With a leg down the
 //! engines are off (the thesis preset cuts them anyway).
+//!
+//! # Measured (thesis preset, the 24 thesis cases, `examples/eval_cases.rs`)
+//!
+//! With AD or the analytic Jacobian, N = 10 or 30: 24/24 on both legs, every touchdown within
+//! |ż| ≤ 2 and |ẋ| ≤ 1 m/s on the pad, no fallback; the strict verdict misses only where the
+//! landed vehicle never meets the sleep rule (a rapier resting jitter, see the rocket-fidelity
+//! work). What makes it land where the thesis's MPC landed none: a reference that is reachable
+//! (re-anchored at the state, holding height while the lateral error or speed is large), bounds
+//! that are the actuators' real ones (the 259 N floor of the thesis engine, the nozzle's world
+//! clip moved with θ), a tilt kept within 0.1 rad so the gimbal can always out-torque the side
+//! thrusters, and a terminal penalty instead of the thesis's unreachable terminal equality. With
+//! the physics finite differences (the thesis's large steps) it lands 15/24: the slopes are
+//! noisy (f32 physics, ±50 N steps through the thrust floor) and the QP is rebuilt at almost
+//! every step (≈ 0.3 ms median); near the deck the perturbed copies touch it, so there the
+//! last flight linearisation is kept.
 
 use super::actuation::Actuators;
 use super::design::DesignConstants;
@@ -230,7 +245,11 @@ impl LandingMpc {
                 let mut xa = *x;
                 xa[0] += b.centre_x_m;
                 xa[1] += b.centre_height_m();
-                linearize_physics_fd(input.world, &xa, u, &FdSteps::default())
+                // The slopes through the physics, the value from the design model: near the
+                // deck a copy of the world placed at the state may already feel the contact, so
+                // the measured ẋ = f(x, u) is not the free-flight one the prediction needs.
+                let fd = linearize_physics_fd(input.world, &xa, u, &FdSteps::default());
+                Linearization { f0: linearize_ad(d, x, u).f0, ..fd }
             }
         }
     }
@@ -287,10 +306,16 @@ impl LandingMpc {
         let d = self.design.constants.model(input);
         let x = SVector::<f64, 6>::from(input.state);
         let u = SVector::<f64, 3>::from(self.u_prev);
-        let lin = self.linearise(input, &d, &x, &u);
+        // Perturbed copies of the world within a metre of the deck touch it (the thesis's
+        // large steps): there the physics slopes are contact forces, not flight dynamics, so
+        // the last flight linearisation is kept and only its affine term follows the state.
+        let near_deck = input.state[1] - self.h_td_m < 1.0;
+        let fd_near_deck = self.design.linearisation == Linearisation::PhysicsFd && near_deck;
+        let lin = if fd_near_deck { linearize_ad(&d, &x, &u) } else { self.linearise(input, &d, &x, &u) };
         let fresh = self.discretise(&lin, &x, &u);
         let rebuild = match &self.in_use {
             None => true,
+            Some(_) if fd_near_deck => false,
             Some(old) => {
                 let rel = |a: &[f64], b: &[f64]| {
                     let scale = b.iter().fold(1e-9f64, |m, v| m.max(v.abs()));

@@ -13,7 +13,9 @@
 //! meets the specification with the zero included: ζ by bisection for the overshoot, then ω_n
 //! for the 0→90 % rise time (2 s). Without the zero 4.5 % is ζ = 0.70; the PD zero adds
 //! overshoot (13.5 % at ζ = 1), so the specification puts the poles on the real axis of the
-//! locus, ζ ≈ 2.07, one of them near the zero.
+//! locus, ζ ≈ 2.07, one of them near the zero. The attitude loop's derivative acts on the
+//! measurement (its reference jumps with the side thrusters' dead zone), so it has no zero and
+//! is designed as the textbook second-order loop (ζ = 0.70).
 //! The altitude loop adds a slow integral (T_i = 4 t_r) against model error, with
 //! back-calculation anti-windup.
 //!
@@ -25,17 +27,20 @@
 
 use super::actuation::Actuators;
 use super::design::DesignConstants;
-use super::guidance::{DescentProfile, touchdown_height_m};
+use super::guidance::{DescentProfile, lateral_from_rest_of_error, touchdown_height_m};
 use super::{ControlInput, ControllerError, LandingController};
 use crate::env::EnvConfig;
 use gnc::control::pid::{AntiWindup, DerivativeOn, Pid, PidSettings};
 use serde::{Deserialize, Serialize};
 
-/// Closed-loop step response of b(k_d s + k_p)/(s² + b k_d s + b k_p) at ω_n = 1 and damping
-/// ζ: (peak overshoot, 0→90 % rise time in units of 1/ω_n). Integrated by RK4 at 1e-3.
-pub fn pd_step_metrics(zeta: f64) -> (f64, f64) {
-    // y'' + 2ζ y' + y = 2ζ r' + r with r = 1(t): state (y, y' − 2ζ r) avoids the impulse.
-    let f = |s: [f64; 2]| [s[1] + 2.0 * zeta, 1.0 - s[0] - 2.0 * zeta * (s[1] + 2.0 * zeta)];
+/// Closed-loop step response at ω_n = 1 and damping ζ of b(k_d s + k_p)/(s² + b k_d s + b k_p)
+/// (`with_zero`: the derivative acts on the error) or of b k_p/(s² + b k_d s + b k_p) (on the
+/// measurement): (peak overshoot, 0→90 % rise time in units of 1/ω_n). RK4 at 1e-3.
+pub fn pd_step_metrics(zeta: f64, with_zero: bool) -> (f64, f64) {
+    // y'' + 2ζ y' + y = c r' + r with r = 1(t), c = 2ζ or 0: state (y, y' − c r) avoids the
+    // impulse.
+    let c = if with_zero { 2.0 * zeta } else { 0.0 };
+    let f = |s: [f64; 2]| [s[1] + c, 1.0 - s[0] - 2.0 * zeta * (s[1] + c)];
     let (h, mut s, mut t) = (1e-3, [0.0f64, 0.0f64], 0.0);
     let (mut peak, mut rise) = (0.0f64, f64::NAN);
     while t < 40.0 {
@@ -57,11 +62,17 @@ pub fn pd_step_metrics(zeta: f64) -> (f64, f64) {
 }
 
 /// PD gains (k_p, k_d) on the plant b/s² for a closed-loop 0→90 % rise time `rise_s` and
-/// overshoot `overshoot` (fraction), zero included (module docs).
+/// overshoot `overshoot` (fraction), with the PD zero in the loop (`with_zero`, derivative on
+/// the error) or not (derivative on the measurement) (module docs).
 ///
 /// # Errors
 /// Non-positive b or rise time, or an overshoot outside (0.001, 0.5).
-pub fn design_pd(b: f64, rise_s: f64, overshoot: f64) -> Result<(f64, f64), gnc::config::InvalidField> {
+pub fn design_pd(
+    b: f64,
+    rise_s: f64,
+    overshoot: f64,
+    with_zero: bool,
+) -> Result<(f64, f64), gnc::config::InvalidField> {
     use gnc::config::check;
     check(b.is_finite() && b > 0.0, "plant_gain", b, "a number > 0")?;
     check(rise_s.is_finite() && rise_s > 0.0, "rise_s", rise_s, "a number > 0")?;
@@ -70,14 +81,14 @@ pub fn design_pd(b: f64, rise_s: f64, overshoot: f64) -> Result<(f64, f64), gnc:
     let (mut lo, mut hi) = (0.05, 5.0);
     for _ in 0..40 {
         let mid = 0.5 * (lo + hi);
-        if pd_step_metrics(mid).0 > overshoot {
+        if pd_step_metrics(mid, with_zero).0 > overshoot {
             lo = mid;
         } else {
             hi = mid;
         }
     }
     let zeta = 0.5 * (lo + hi);
-    let wn = pd_step_metrics(zeta).1 / rise_s;
+    let wn = pd_step_metrics(zeta, with_zero).1 / rise_s;
     Ok((wn * wn / b, 2.0 * zeta * wn / b))
 }
 
@@ -149,8 +160,8 @@ impl DesignedPid {
             }
         };
         let h = cfg.world.dt_s;
-        let loop_of = |b: f64, rise: f64, integral: bool| -> Result<Pid, ControllerError> {
-            let (kp, kd) = design_pd(b, rise, design.overshoot)?;
+        let loop_of = |b: f64, rise: f64, integral: bool, on: DerivativeOn| -> Result<Pid, ControllerError> {
+            let (kp, kd) = design_pd(b, rise, design.overshoot, on == DerivativeOn::Error)?;
             // The loops output accelerations (m/s², rad/s²); b is folded into the plant maps.
             let (kp, kd) = (kp * b, kd * b);
             Ok(Pid::new(PidSettings {
@@ -160,15 +171,23 @@ impl DesignedPid {
                 tf_s: 2.0 * h,
                 sample_time_s: h,
                 anti_windup: AntiWindup::BackCalculation { tt_s: None },
-                derivative_on: DerivativeOn::Error,
+                derivative_on: on,
                 ..PidSettings::default()
             })?)
         };
         let hover = d.mass_kg * d.gravity_m_s2;
         Ok(Self {
-            altitude: loop_of(1.0 / d.mass_kg, design.rise_s, true)?,
-            lateral: loop_of(1.0 / d.mass_kg, design.rise_s, false)?,
-            attitude: loop_of(hover * d.l1_m / d.inertia_kgm2, design.attitude_rise_s, false)?,
+            // The altitude and lateral references are smooth (derivative on the error tracks
+            // their rates); the attitude reference jumps with the side thrusters' dead zone,
+            // so its derivative acts on the measurement (no kick).
+            altitude: loop_of(1.0 / d.mass_kg, design.rise_s, true, DerivativeOn::Error)?,
+            lateral: loop_of(1.0 / d.mass_kg, design.rise_s, false, DerivativeOn::Error)?,
+            attitude: loop_of(
+                hover * d.l1_m / d.inertia_kgm2,
+                design.attitude_rise_s,
+                false,
+                DerivativeOn::Measurement,
+            )?,
             act: Actuators::new(cfg.preset, &cfg.vehicle),
             design,
             start: [0.0; 6],
@@ -215,16 +234,23 @@ impl LandingController for DesignedPid {
             hi[0] * cos / d.mass_kg - d.gravity_m_s2 - a[1],
         );
         let az = self.altitude.update(r[1], s[1]);
-        let fe = d.mass_kg * (d.gravity_m_s2 + a[1] + az) / cos;
-        // Lateral: side thrust first, the rest by tilting.
-        let ax = a[0] + self.lateral.update(r[0], s[0]);
-        let fs = (d.mass_kg * ax).clamp(lo[1], hi[1]);
-        let theta_ref =
-            (-(d.mass_kg * ax - fs) / fe.max(1.0)).clamp(-self.design.max_tilt_rad, self.design.max_tilt_rad);
+        let fe = (d.mass_kg * (d.gravity_m_s2 + a[1] + az) / cos).clamp(lo[0], hi[0]);
+        // Lateral: side thrust first, the rest by tilting. The gimbal that cancels the side
+        // thrust's torque deflects F_E by φ = F_S l₂/(F_E l₁), which pushes sideways too: the
+        // side thrust moves the vehicle with F_S (1 + l₂/l₁).
+        let (xr, _, axr) =
+            lateral_from_rest_of_error(self.start[0], self.start[2], p.lateral_time_constant_s, input.time_s);
+        let ax = axr + self.lateral.update(xr, s[0]);
+        let gain = 1.0 + d.l2_m / d.l1_m;
+        // What the thrusters will really give (the thesis's dead zone rounds small requests):
+        // the tilt and the gimbal's torque cancellation must use that, not the request.
+        let fs = self.act.applied(&[fe, (d.mass_kg * ax / gain).clamp(lo[1], hi[1]), 0.0], s[4])[1];
+        let theta_ref = (-(d.mass_kg * ax - gain * fs) / fe.max(1.0))
+            .clamp(-self.design.max_tilt_rad, self.design.max_tilt_rad);
         // Attitude: the gimbal, with the side thrust's torque cancelled.
         let alpha = self.attitude.update(theta_ref, s[4]);
         let phi = (d.inertia_kgm2 * alpha + fs * d.l2_m) / (fe.max(1.0) * d.l1_m);
-        self.act.action(&[fe.clamp(lo[0], hi[0]), fs, phi.clamp(lo[2], hi[2])])
+        self.act.action(&[fe, fs, phi.clamp(lo[2], hi[2])])
     }
 }
 
@@ -235,17 +261,22 @@ mod tests {
     #[test]
     fn root_locus_design_meets_the_specification() {
         // At ζ = 1 the response is 1 − e^{−t} + t e^{−t}: peak 1 + e^{−2} at t = 2 (13.5 %).
-        let (os1, _) = pd_step_metrics(1.0);
+        let (os1, _) = pd_step_metrics(1.0, true);
         assert!((os1 - (-2f64).exp()).abs() < 1e-6, "{os1}");
         // So 4.5 % needs real poles (ζ > 1).
-        let (kp, kd) = design_pd(1.0 / 30.0, 2.0, 0.045).unwrap();
+        let (kp, kd) = design_pd(1.0 / 30.0, 2.0, 0.045, true).unwrap();
         let (b, wn2) = (1.0 / 30.0, kp / 30.0);
         let zeta = b * kd / (2.0 * wn2.sqrt());
         assert!(zeta > 1.5 && zeta < 2.5, "ζ = {zeta}");
-        let (os, rise) = pd_step_metrics(zeta);
+        let (os, rise) = pd_step_metrics(zeta, true);
         assert!((os - 0.045).abs() < 1e-4, "overshoot {os}");
         assert!((rise / wn2.sqrt() - 2.0).abs() < 1e-3, "rise {}", rise / wn2.sqrt());
-        // ζ = 0.5 without a zero has 16.3 %; with the zero more.
-        assert!(pd_step_metrics(0.5).0 > 0.163);
+        // Without the zero, the textbook: overshoot e^{−πζ/√(1−ζ²)}, so 4.5 % is ζ = 0.70.
+        let (os5, _) = pd_step_metrics(0.5, false);
+        assert!((os5 - (-std::f64::consts::PI * 0.5 / 0.75f64.sqrt()).exp()).abs() < 1e-5, "{os5}");
+        let (kp, kd) = design_pd(2.0, 0.5, 0.045, false).unwrap();
+        let zeta = 2.0 * kd / (2.0 * (2.0 * kp).sqrt());
+        assert!((zeta - 0.7025).abs() < 2e-3, "ζ = {zeta}");
+        assert!(pd_step_metrics(0.5, true).0 > os5);
     }
 }

@@ -4,7 +4,7 @@
 //! object), and write a replay per case (`DIR/case-NN.json` and `.html`).
 
 use gnc::sim::output::OutputSet;
-use gnc_rocket::controllers::ControllerKind;
+use gnc_rocket::controllers::{ControllerKind, Designs};
 use gnc_rocket::eval::{CaseSet, Deck, EvalOptions, EvalReport, evaluate};
 use gnc_rocket::params::Preset;
 use std::path::PathBuf;
@@ -33,11 +33,24 @@ pub struct EvalArgs {
     /// Print one JSON object instead of the table.
     #[arg(long)]
     pub json: bool,
+    /// Designs of the designed controllers: a TOML file with tables `[pid]`, `[lqr]`, `[mpc]`
+    /// (any field omitted keeps its default; see `gnc_rocket::controllers::Designs`).
+    #[arg(long)]
+    pub design: Option<PathBuf>,
 }
 
 fn parse(a: &EvalArgs) -> Result<EvalOptions, String> {
     let e = |e: gnc::config::InvalidField| format!("--{e}");
+    let designs = match &a.design {
+        None => Designs::default(),
+        Some(p) => {
+            let name = p.display();
+            let text = std::fs::read_to_string(p).map_err(|e| format!("{name}: {e}"))?;
+            toml::from_str(&text).map_err(|e| format!("{name}: {e}"))?
+        }
+    };
     Ok(EvalOptions {
+        designs,
         controller: ControllerKind::parse(&a.controller).map_err(e)?,
         preset: Preset::parse(&a.preset).map_err(e)?,
         cases: CaseSet::parse(&a.cases).map_err(e)?,

@@ -187,3 +187,46 @@ fn run_preset_overrides_the_rocket_world() {
     let o = gnc(&["run", "rocket-freefall", "--preset", "real"], &d);
     assert_eq!(o.status.code(), Some(2));
 }
+
+#[test]
+fn eval_prints_the_documented_json_writes_replays_and_refuses_bad_arguments() {
+    let d = scratch("eval");
+    let o = gnc(&["eval", "--controller", "lqr", "--cases", "dispersed:2:9", "--json", "--out", "out"], &d);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("one JSON object");
+    assert_eq!(v["controller"], "lqr");
+    assert_eq!(v["preset"], "thesis");
+    let cases = v["cases"].as_array().unwrap();
+    assert_eq!(cases.len(), 2);
+    for k in [
+        "case",
+        "thesis_verdict",
+        "strict_landed",
+        "touchdown_vz",
+        "touchdown_vx",
+        "fuel",
+        "final_cost",
+        "steps",
+    ] {
+        assert!(cases[0].get(k).is_some(), "missing cases[].{k}");
+    }
+    for k in ["thesis_landed", "strict_landed", "control_us_median", "control_us_p99"] {
+        assert!(v["summary"].get(k).is_some(), "missing summary.{k}");
+    }
+    std::fs::write(d.join("bad.toml"), "[mpc]\nhorizn = 30\n").unwrap();
+    let dir = d.join("out/eval-lqr-thesis");
+    for f in ["case-01.json", "case-01.html", "case-02.json", "eval.json"] {
+        assert!(dir.join(f).is_file(), "{f} not written");
+    }
+    for (args, needle) in [
+        (&["eval", "--controller", "fuzzy"][..], "controller"),
+        (&["eval", "--cases", "dispersed:0"][..], "cases"),
+        (&["eval", "--preset", "real"][..], "preset"),
+        (&["eval", "--deck", "long"][..], "deck"),
+        (&["eval", "--design", "bad.toml"][..], "horizn"),
+    ] {
+        let o = gnc(args, &d);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        assert!(String::from_utf8_lossy(&o.stderr).contains(needle), "{args:?}");
+    }
+}

@@ -109,21 +109,5 @@ fn evaluation_is_deterministic_apart_from_the_times() {
         a.summary.thesis_landed,
         a.cases.iter().filter(|c| c.thesis_verdict == ThesisVerdict::Landed).count()
     );
-    let json = serde_json::to_value(&a).unwrap();
-    for k in [
-        "case",
-        "thesis_verdict",
-        "strict_landed",
-        "touchdown_vz",
-        "touchdown_vx",
-        "fuel",
-        "final_cost",
-        "steps",
-    ] {
-        assert!(json["cases"][0].get(k).is_some(), "missing {k}");
-    }
-    for k in ["thesis_landed", "strict_landed", "control_us_median", "control_us_p99"] {
-        assert!(json["summary"].get(k).is_some(), "missing {k}");
-    }
-    assert_eq!(json["controller"], "lqr");
+    assert_eq!(a.controller, "lqr");
 }

@@ -127,14 +127,7 @@ pub fn time_runs<R>(
         std::hint::black_box(f());
         samples.push(t.elapsed().as_secs_f64());
     }
-    samples.sort_by(f64::total_cmp);
-    let s = unit.scale_from_s();
-    Figure {
-        name: name.into(),
-        median: percentile(&samples, 0.5) * s,
-        unit,
-        p99: Some(percentile(&samples, 0.99) * s),
-    }
+    from_samples(name, unit, samples)
 }
 
 /// A figure from per-call times measured elsewhere (seconds each; e.g. the control steps of a

@@ -103,6 +103,24 @@ pub struct WorldParams {
     /// Distance from the deck or sea floor within which the contact iteration counts apply, m
     /// (default 1).
     pub contact_zone_m: f64,
+    /// PGS iterations per substep once the vehicle rests on both legs (default 1; see
+    /// `rest_stabilization_iterations`).
+    pub rest_pgs_iterations: usize,
+    /// Stabilisation (bias-free) iterations per substep once the vehicle rests on both legs
+    /// (default 24). At rest the positions are already consistent (contact depths within
+    /// rapier's allowed error, joints closed), so the biased pass has little to correct, while
+    /// whether the bodies are still is decided by the bias-free velocity solve, as in Box2D,
+    /// whose velocity iterations carry no position correction. 1 + 24 iterations cost half of
+    /// 48 + 4 and leave the landed vehicle stiller on the whole: of the thesis PID's 24 tests 5
+    /// instead of 8 run to the 1001-step cap without falling asleep (two that slept before now
+    /// do not), and none of 240 benchmark-law episodes does (4 before).
+    pub rest_stabilization_iterations: usize,
+    /// Speed below which every vehicle body must be for the vehicle to count as resting: the
+    /// linear speed in m/s and the angular speed in rad/s (default 0.05).
+    pub rest_speed: f64,
+    /// Consecutive steps on both legs below `rest_speed` before the rest iteration counts apply
+    /// (default 10: the touchdown transient, when the legs spread onto their stops, is over).
+    pub rest_steps: u32,
     /// Barge deck left end as a fraction of W (default 0.35; the thesis's saved results match 0.27).
     pub deck_left_frac: f64,
     /// Barge deck right end as a fraction of W (default 0.65; the thesis's saved results match 0.73).
@@ -135,6 +153,10 @@ impl Default for WorldParams {
             contact_pgs_iterations: 48,
             stabilization_iterations: 4,
             contact_zone_m: 1.0,
+            rest_pgs_iterations: 1,
+            rest_stabilization_iterations: 24,
+            rest_speed: 0.05,
+            rest_steps: 10,
             deck_left_frac: 0.35,
             deck_right_frac: 0.65,
             deck_height_m: 5.2,
@@ -180,9 +202,23 @@ impl WorldParams {
             self.stabilization_iterations,
             "an integer in [1, 64]",
         )?;
-        for (k, v) in
-            [("pgs_iterations", self.pgs_iterations), ("contact_pgs_iterations", self.contact_pgs_iterations)]
-        {
+        check(
+            (1..=64).contains(&self.rest_stabilization_iterations),
+            "rest_stabilization_iterations",
+            self.rest_stabilization_iterations,
+            "an integer in [1, 64]",
+        )?;
+        check(
+            self.rest_speed.is_finite() && self.rest_speed >= 0.0,
+            "rest_speed",
+            self.rest_speed,
+            "a number >= 0",
+        )?;
+        for (k, v) in [
+            ("pgs_iterations", self.pgs_iterations),
+            ("contact_pgs_iterations", self.contact_pgs_iterations),
+            ("rest_pgs_iterations", self.rest_pgs_iterations),
+        ] {
             check((1..=256).contains(&v), k, v, "an integer in [1, 256]")?;
         }
         check(

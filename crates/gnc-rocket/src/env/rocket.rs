@@ -251,7 +251,7 @@ impl RocketEnv {
     /// centre-of-mass velocity, angle and rate; s6 the +x leg (the original's `legs[0]`).
     fn thesis_state(&self, c: &Contacts) -> [f64; 8] {
         let wp = &self.cfg.world;
-        let b = self.world.bodies_state().body;
+        let b = self.world.body_state();
         let deck = self.world.barge();
         let rel = [b.x - deck.centre_x_m, b.z - deck.centre_height_m(), b.vx, b.vz, b.angle, b.omega];
         thesis_observation(&rel, c.right_leg, c.left_leg, wp.width_m, wp.height_m)

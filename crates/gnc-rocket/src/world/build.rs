@@ -194,6 +194,7 @@ impl RocketWorld {
             contacts: Contacts::default(),
             sleep_s: [0.0; 4],
             near: false,
+            resting_steps: 0,
         };
         w.set_body_mass(m0);
         Ok(w)

@@ -255,6 +255,7 @@ pub struct RocketWorld {
     sleep_s: [f32; 4],
     /// A part was within the contact zone after the last step (the next one iterates more).
     near: bool,
+    resting_steps: u32,
 }
 
 impl Clone for RocketWorld {
@@ -288,7 +289,26 @@ impl Clone for RocketWorld {
             contacts: self.contacts,
             sleep_s: self.sleep_s,
             near: self.near,
+            resting_steps: self.resting_steps,
         }
+    }
+}
+
+/// A point relative to the deck and the sea floor (see `RocketWorld::clearance`).
+#[derive(Clone, Copy, Debug)]
+struct Clearance {
+    /// Along the deck from its centre and height above its surface, m.
+    deck: [f64; 2],
+    /// Height above the sea floor, m.
+    sea_m: f64,
+}
+
+impl Clearance {
+    /// True when the point is within `d` above the deck surface, over the deck widened by `d`
+    /// each side and not below the slab (of thickness `thickness`) by more than `d`.
+    fn deck_within(&self, d: f64, half_width: f64, thickness: f64) -> bool {
+        let u = self.deck;
+        u[0].abs() <= half_width + d && u[1] >= -(thickness + d) && u[1] <= d
     }
 }
 
@@ -352,6 +372,12 @@ impl RocketWorld {
     /// Current gimbal servo set point (physical preset), nozzle angle to the body, rad.
     pub fn gimbal_reference_rad(&self) -> f64 {
         self.gimbal_ref_rad
+    }
+    /// Solver iterations per substep that the last step used: (PGS iterations with the
+    /// position bias, bias-free stabilisation iterations). A load-independent measure of the
+    /// solver's effort (each iteration visits every joint and contact once).
+    pub fn last_solver_iterations(&self) -> (usize, usize) {
+        (self.ip.num_internal_pgs_iterations, self.ip.num_internal_stabilization_iterations)
     }
     /// True when every vehicle body has been still (|v| ≤ 0.01 m/s, |ω| ≤ 2°/s) for 0.5 s:
     /// Box2D's sleep rule, which ends a thesis episode.
@@ -432,6 +458,11 @@ impl RocketWorld {
     /// Pose of the barge (origin at the deck centre, on the deck surface).
     pub fn barge_pose(&self) -> Pose2d {
         self.pose_of(self.h.barge)
+    }
+    /// The state of the body alone (origin at its bottom centre, velocity of its own centre of
+    /// mass).
+    pub fn body_state(&self) -> BodyState {
+        self.body_state_of(self.h.body)
     }
     /// The full state of the four vehicle bodies.
     pub fn bodies_state(&self) -> VehicleBodies {
@@ -599,19 +630,22 @@ impl RocketWorld {
     /// are treated as zero (the environment rejects them before they get here).
     pub fn step(&mut self, act: &Actuation) -> ThrustReport {
         let fin = |v: f64| if v.is_finite() { v } else { 0.0 };
-        let vp = self.vp.clone();
+        let vp = &self.vp;
+        let (lim, rate) = (vp.gimbal_limit_rad, vp.gimbal_rate_rad_s);
+        let (exit_m, side_off_m, side_h_m) =
+            (vp.main_exit_offset_m, vp.side_thruster_offset_m, vp.side_thruster_height_m);
         let dt = self.wp.dt_s;
         let theta = self.body_pose().angle;
         // Nozzle first: the main force's direction and point follow its new angle.
         let psi = match self.preset {
             Preset::Thesis => {
-                let psi = thesis_nozzle_angle(theta, fin(act.nozzle_rad), vp.gimbal_limit_rad);
+                let psi = thesis_nozzle_angle(theta, fin(act.nozzle_rad), lim);
                 self.teleport_nozzle(psi);
                 psi
             }
             Preset::Physical => {
-                let target = fin(act.nozzle_rad).clamp(-vp.gimbal_limit_rad, vp.gimbal_limit_rad);
-                let max_d = vp.gimbal_rate_rad_s * dt;
+                let target = fin(act.nozzle_rad).clamp(-lim, lim);
+                let max_d = rate * dt;
                 let d = (target - self.gimbal_ref_rad).clamp(-max_d, max_d);
                 self.gimbal_ref_rad += d;
                 self.gimbal_rate_ref = d / dt;
@@ -619,7 +653,7 @@ impl RocketWorld {
                 self.nozzle_pose().angle
             }
         };
-        let out = engine_output(self.preset, &vp, fin(act.main), fin(act.side), self.fuel_kg);
+        let out = engine_output(self.preset, &self.vp, fin(act.main), fin(act.side), self.fuel_kg);
         let factor = if act.main_thrust_factor.is_finite() { act.main_thrust_factor.max(0.0) } else { 1.0 };
         let f_main = out.main_n * factor;
         // User forces persist in rapier: clear them every step.
@@ -631,7 +665,7 @@ impl RocketWorld {
         if f_main > 0.0 {
             let np = self.nozzle_pose();
             let axis = rotate(psi, [0.0, 1.0]);
-            let at = rotate(psi, [0.0, -vp.main_exit_offset_m]);
+            let at = rotate(psi, [0.0, -exit_m]);
             self.bodies[self.h.nozzle].add_force_at_point(
                 v2(f_main * axis[0], f_main * axis[1]),
                 v2(np.x + at[0], np.z + at[1]),
@@ -641,7 +675,7 @@ impl RocketWorld {
         if out.side_n > 0.0 {
             let bp = self.body_pose();
             let f = rotate(bp.angle, [out.side_dir * out.side_n, 0.0]);
-            let at = rotate(bp.angle, [-out.side_dir * vp.side_thruster_offset_m, vp.side_thruster_height_m]);
+            let at = rotate(bp.angle, [-out.side_dir * side_off_m, side_h_m]);
             self.bodies[self.h.body].add_force_at_point(v2(f[0], f[1]), v2(bp.x + at[0], bp.z + at[1]), true);
         }
         let ext = [fin(act.external_force_n[0]), fin(act.external_force_n[1])];
@@ -671,14 +705,25 @@ impl RocketWorld {
         self.last
     }
 
-    /// One rapier step with whatever forces are set, then contacts and sleep clocks. Near the
-    /// deck or the sea floor the solver iterates more (see [`WorldParams::contact_pgs_iterations`]).
+    /// One rapier step with whatever forces are set, then contacts, the rest count and sleep
+    /// clocks. Near the deck or the sea floor the solver iterates more (see
+    /// [`WorldParams::contact_pgs_iterations`]); resting on both legs it shifts its iterations
+    /// to the bias-free pass (see [`WorldParams::rest_stabilization_iterations`]).
     fn physics_step(&mut self) {
-        (self.ip.num_internal_pgs_iterations, self.ip.num_internal_stabilization_iterations) = if self.near {
-            (self.wp.contact_pgs_iterations, self.wp.stabilization_iterations)
-        } else {
-            (self.wp.pgs_iterations, 1)
-        };
+        let wp = &self.wp;
+        (self.ip.num_internal_pgs_iterations, self.ip.num_internal_stabilization_iterations) =
+            if self.resting_steps >= wp.rest_steps {
+                (wp.rest_pgs_iterations, wp.rest_stabilization_iterations)
+            } else if self.near {
+                (wp.contact_pgs_iterations, wp.stabilization_iterations)
+            } else {
+                (wp.pgs_iterations, 1)
+            };
+        // Continuous collision only where there is something to meet (0 substeps switches all
+        // of rapier's sweeps off): the zone flag is set at least two steps before a part can
+        // reach the deck or the sea floor (1 m against 0.4 m a step at the 23 m/s of the free
+        // falls), and farther away the sweeps can find nothing.
+        self.ip.max_ccd_substeps = usize::from(self.near);
         self.pipeline.step(
             self.gravity,
             &self.ip,
@@ -696,6 +741,16 @@ impl RocketWorld {
         );
         self.time_s += self.wp.dt_s;
         (self.contacts, self.near) = self.read_contacts();
+        let v_rest = self.wp.rest_speed as f32;
+        let slow = self.vehicle_handles().iter().all(|h| {
+            let b = &self.bodies[*h];
+            b.linvel().length() < v_rest && b.angvel().abs() < v_rest
+        });
+        self.resting_steps = if self.contacts.left_leg && self.contacts.right_leg && slow {
+            self.resting_steps + 1
+        } else {
+            0
+        };
         let h = self.wp.dt_s as f32;
         for (k, hb) in self.vehicle_handles().into_iter().enumerate() {
             let b = &self.bodies[hb];
@@ -719,21 +774,19 @@ impl RocketWorld {
         })
     }
 
-    /// A point's clearance above the deck slab and above the sea floor, m: the deck's is its
-    /// height above the deck surface when it lies over the deck (widened by `margin` each side)
-    /// and not below the slab, +∞ otherwise. `deck` is the barge's pose as (x, z, cos, sin).
-    fn clearance(&self, q: [f64; 2], margin: f64, deck: [f64; 4]) -> [f64; 2] {
+    /// Where a point is relative to the deck and the sea floor: its coordinates in the deck's
+    /// frame (along the deck from its centre, height above its surface) and its height above the
+    /// sea floor, m. `deck` is the barge's pose as (x, z, cos, sin).
+    fn clearance(&self, q: [f64; 2], deck: [f64; 4]) -> Clearance {
         let (dx, dz) = (q[0] - deck[0], q[1] - deck[1]);
         let u = [deck[2] * dx + deck[3] * dz, -deck[3] * dx + deck[2] * dz];
-        let over = u[0].abs() <= 0.5 * self.wp.deck_width_m() + margin
-            && u[1] >= -(self.wp.deck_thickness_m + margin);
         let sx = self.wp.width_m / 33.0;
         let prof = &crate::params::SEA_PROFILE_M;
         let x = (q[0] / sx).clamp(0.0, 33.0);
         let i = prof.iter().rposition(|p| p[0] <= x).unwrap_or(0).min(prof.len() - 2);
         let (a, b) = (prof[i], prof[i + 1]);
         let y = a[1] + (b[1] - a[1]) * (x - a[0]) / (b[0] - a[0]);
-        [if over { u[1] } else { f64::INFINITY }, q[1] - y]
+        Clearance { deck: u, sea_m: q[1] - y }
     }
 
     /// Contacts after a step, from the geometry at the step's end, and whether any part is
@@ -763,15 +816,15 @@ impl RocketWorld {
         let b = &self.bodies[self.h.barge];
         let (t, r) = (b.translation(), b.rotation());
         let deck = [f64::from(t.x), f64::from(t.y), f64::from(r.cos()), f64::from(r.sin())];
+        let (half_w, th) = (0.5 * self.wp.deck_width_m(), self.wp.deck_thickness_m);
         let mut hit = [[false; 2]; 4];
         let mut near = false;
         for (k, cs) in parts.iter().enumerate() {
             for q in cs {
-                let touch = self.clearance(*q, SKIN, deck);
-                hit[k][0] |= touch[0] <= SKIN;
-                hit[k][1] |= touch[1] <= SKIN;
-                let c = self.clearance(*q, zone, deck);
-                near |= c[0] <= zone || c[1] <= zone;
+                let c = self.clearance(*q, deck);
+                hit[k][0] |= c.deck_within(SKIN, half_w, th);
+                hit[k][1] |= c.sea_m <= SKIN;
+                near |= c.deck_within(zone, half_w, th) || c.sea_m <= zone;
             }
         }
         let any = |k: usize| hit[k][0] || hit[k][1];
@@ -816,6 +869,33 @@ mod tests {
         assert!((o.z - w.nozzle_pose().z - 0.2).abs() < 1e-5);
         assert!((m.com_body[1] - 3.13959).abs() < 2e-3, "{:?}", m.com_body);
         assert!(m.com_body[0].abs() < 1e-5);
+    }
+
+    #[test]
+    fn a_vehicle_resting_on_its_legs_uses_the_rest_iterations_and_falls_asleep() {
+        // Upright with the feet 5 cm above the deck centre, at rest, engines off.
+        let mut w = world();
+        let lift = 0.05 + (w.body_pose().z - w.feet()[0][1]);
+        w.place_rigid([16.5, 5.2 + lift], 0.0, [0.0, 0.0], 0.0, 0.0);
+        let (mut first_rest, mut asleep) = (None, None);
+        for k in 0..600 {
+            w.step(&Actuation::off());
+            let c = w.contacts();
+            if first_rest.is_none() && w.last_solver_iterations() == (1, 24) {
+                // The rest counts apply only on both legs, after the touchdown transient.
+                assert!(c.left_leg && c.right_leg && k > w.wp.rest_steps as usize);
+                first_rest = Some(k);
+            }
+            if w.asleep() {
+                asleep = Some(k);
+                break;
+            }
+        }
+        assert!(first_rest.is_some(), "never counted as resting");
+        // Box2D's rule (every body below 0.01 m/s and 2°/s for 0.5 s) within 10 s.
+        assert!(asleep.is_some(), "rested from step {first_rest:?} but never fell asleep");
+        let s = w.vehicle_state();
+        assert!(s.theta.abs() < 0.01 && (s.x - 16.5).abs() < 0.01, "{s:?}");
     }
 
     #[test]

@@ -62,6 +62,7 @@ impl RocketWorld {
             self.set_gimbal_servo();
         }
         self.sleep_s = [0.0; 4];
+        self.resting_steps = 0;
         // Contacts as Box2D would see them at the placement; the zone decides the next step.
         (_, self.near) = self.read_contacts();
         self.contacts = Default::default();

@@ -22,10 +22,8 @@
 //!
 //! # Measured (thesis preset, the 24 thesis cases, `examples/eval_cases.rs`)
 //!
-//! With AD or the analytic Jacobian, N = 10 or 30: 24/24 on both legs, every touchdown within
-//! |ż| ≤ 2 and |ẋ| ≤ 1 m/s on the pad, no fallback; the strict verdict misses only where the
-//! landed vehicle never meets the sleep rule (a rapier resting jitter, see the rocket-fidelity
-//! work). What makes it land where the thesis's MPC landed none: a reference that is reachable
+//! With AD or the analytic Jacobian at N = 10: 24/24 by the strict verdict (on the pad, at
+//! rest, upright, every touchdown within |ż| ≤ 2 and |ẋ| ≤ 1 m/s), no fallback. What makes it land where the thesis's MPC landed none: a reference that is reachable
 //! (re-anchored at the state, holding height while the lateral error or speed is large), bounds
 //! that are the actuators' real ones (the 259 N floor of the thesis engine, the nozzle's world
 //! clip moved with θ), a tilt kept within 0.1 rad so the gimbal can always out-torque the side

@@ -3,7 +3,8 @@
 //! it, the keep-last-control fallback and the soft-terminal switch.
 
 use gnc::control::nmpc::{
-    ComputeDelay, IterationMode, Nmpc, NmpcSettings, SoftReason, TerminalPenalty, UpdateStrategy,
+    ComputeDelay, HorizonPolicy, IterationMode, Nmpc, NmpcSettings, SoftReason, TerminalPenalty,
+    UpdateStrategy,
 };
 use gnc::dynamics::Dynamics;
 use gnc::ocp::{LglSettings, LglSolution, NoPath, SqpSettings, Status};
@@ -72,8 +73,52 @@ fn receding(mode: IterationMode) -> NmpcSettings<4> {
         t_crit: 4.0,
         mode,
         terminal_weight: nalgebra::Matrix4::identity() * 1e2,
+        horizon: HorizonPolicy::Receding,
         ..Default::default()
     }
+}
+
+#[test]
+fn fixed_final_time_after_t_crit_reaches_the_target_at_tf() {
+    // The default horizon policy: soft terminal conditions from t_crit = 4 on, the plans still
+    // end at t_f = 10, no re-solve in the last 0.05. The issue's band at t = t_f: Λ within 2 %
+    // of 0.1, |θ| ≤ 0.05 rad (the rigid truth is the model, so it lands much closer).
+    let settings = NmpcSettings {
+        sample_time: 0.1,
+        t_crit: 4.0,
+        min_horizon: 0.05,
+        mode: IterationMode::RealTimeIteration,
+        ..Default::default()
+    };
+    let mut nmpc = driver(settings, SqpSettings::default());
+    let (x, jump) = run(&mut nmpc, Vector4::new(THETA0, 0.0, 1.0, 0.0), 0.1, 10.0);
+    println!("fixed final time: x(10) = {x:?}, {:?}", nmpc.stats());
+    assert!((x[2] - 0.1).abs() <= 0.002, "Λ = {}", x[2]);
+    assert!(x[0].abs() <= 0.05, "θ = {}", x[0]);
+    assert_eq!(nmpc.stats().soft_reason, Some(SoftReason::CriticalTime));
+    assert_eq!(nmpc.stats().fallbacks, 0);
+    assert_eq!(jump, 0.0);
+}
+
+#[test]
+fn issue_11_stale_plan_an_update_an_ulp_early_still_promotes_the_due_plan() {
+    // The driver dates a predicted plan t_i + Δ; a caller whose clock gives t_{i+1} an ulp
+    // before that (n·t against an accumulated sum) must still get that plan, not the one
+    // before it (an exact comparison kept the older plan in force for a whole sample).
+    let settings = NmpcSettings { sample_time: 0.1, ..Default::default() };
+    let mut nmpc = driver(settings, SqpSettings::default());
+    let x0 = Vector4::new(THETA0, 0.0, 1.0, 0.0);
+    let r = nmpc.update(0.0, &x0).unwrap();
+    let due = r.activation.unwrap();
+    assert_eq!(due, 0.1);
+    let early = f64::from_bits(due.to_bits() - 1);
+    assert!(early < due);
+    assert_eq!(nmpc.plan_at(early).start(), due, "the plan due at t_1 is in force at t_1 − ulp");
+    let x1 = advance(&nmpc, 0.0, &x0, 0.1);
+    let r = nmpc.update(early, &x1).unwrap();
+    assert!(r.prepared || nmpc.settings().mode == IterationMode::FullConvergence);
+    // Until the next activation the plan in force is the one that was due at t_1.
+    assert_eq!(nmpc.plan_at(early).start(), due);
 }
 
 /// The initial libration error the loop must remove (rad): the reference starts at θ = 0.

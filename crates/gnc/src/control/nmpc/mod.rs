@@ -12,8 +12,11 @@
 //!    seed Fig. 3), or t_{i+1} from the prediction x̂(t_{i+1}) = x̂(t_i) + ∫ f(x, u_applied) dt
 //!    (RK4) with the first control fixed to u_applied(t_{i+1}) ([`UpdateStrategy::Prediction`],
 //!    seed Fig. 4, eqs 65–66: the control stays continuous);
-//! 2. chooses the horizon: [start, t_f] (fixed final time) until t_crit, then the receding
-//!    [start, start + T] with T = t_f − t_crit;
+//! 2. chooses the horizon: [start, t_f] (fixed final time) until t_crit; after it, by
+//!    [`HorizonPolicy`], still [start, t_f] with soft terminal conditions (the default: the
+//!    mission's final time is kept, the horizon shrinks, and updates stop once it is shorter
+//!    than [`NmpcSettings::min_horizon`]) or the receding [start, start + T] with
+//!    T = t_f − t_crit;
 //! 3. re-solves warm ([`LglSolver::solve_warm_held`]) from the last accepted solution (the
 //!    stored reference solution the first time): to convergence, or one SQP iteration
 //!    ([`IterationMode::RealTimeIteration`]) whose preparation ran after the previous update
@@ -27,6 +30,11 @@
 //! or until `n_crit` consecutive solves failed; then they become the soft penalty
 //! (x(t_f) − x_f)ᵀ S (x(t_f) − x_f) of seed eq 67 ([`TerminalPenalty`]), for good.
 //!
+//! Times are compared with a tolerance of 10⁻⁶ sample times: a plan dated t_i + Δ takes over
+//! at an update at t_{i+1} even when the caller's t_{i+1} is computed another way and lands an
+//! ulp before it (an exact comparison left such a plan pending, so the plan before it stayed
+//! in force for a whole sample and was then replaced unapplied — a stale plan).
+//!
 //! The two terminal variants (and, with prediction, the fixed first control) are different
 //! NLP structures: the driver builds both solvers once, in [`Nmpc::new`], and switches.
 //! Problems without static parameters (`NP = 0`) and with a fixed final time.
@@ -36,7 +44,7 @@ mod settings;
 mod terminal;
 
 pub use plan::Plan;
-pub use settings::{ComputeDelay, Interpolation, IterationMode, NmpcSettings, UpdateStrategy};
+pub use settings::{ComputeDelay, HorizonPolicy, Interpolation, IterationMode, NmpcSettings, UpdateStrategy};
 pub use terminal::TerminalPenalty;
 
 use crate::ocp::{
@@ -263,7 +271,7 @@ where
     /// The plan in force at time t (a pending plan once its activation time has come).
     pub fn plan_at(&self, t: f64) -> &Plan<NX, NU> {
         match &self.pending {
-            Some((at, p)) if t >= *at => p,
+            Some((at, p)) if self.due(t, *at) => p,
             _ => &self.plan,
         }
     }
@@ -313,11 +321,11 @@ where
             delay: 0.0,
             activation: None,
             prepare_ms: 0.0,
-            prepared: self.prepared == Some((start, self.soft_on)),
+            prepared: self.is_prepared(start),
             soft: self.soft_on,
         };
-        // The fixed-final-time phase has run out (no t_crit): hold the last plan.
-        if !(end - start > 1e-9 * end.abs().max(1.0)) {
+        // The horizon has run out (or is below the shortest solved): hold the plan in force.
+        if !self.solvable(start, end) {
             return Ok(report);
         }
         let clock = Instant::now();
@@ -347,9 +355,27 @@ where
         Ok(report)
     }
 
+    /// Time `t` has reached `at` (within 10⁻⁶ sample times; see the module docs).
+    fn due(&self, t: f64, at: f64) -> bool {
+        t >= at - 1e-6 * self.settings.sample_time
+    }
+
+    /// A real-time iteration was prepared for a plan starting at `start` (within the time
+    /// tolerance) on the terminal variant in use.
+    fn is_prepared(&self, start: f64) -> bool {
+        self.prepared.is_some_and(|(s, soft)| {
+            soft == self.soft_on && (s - start).abs() <= 1e-6 * self.settings.sample_time
+        })
+    }
+
+    /// The horizon [start, end] is long enough to solve (positive and ≥ `min_horizon`).
+    fn solvable(&self, start: f64, end: f64) -> bool {
+        end - start > (1e-9 * end.abs().max(1.0)).max(self.settings.min_horizon)
+    }
+
     /// Make a pending plan whose time has come the plan in force.
     fn promote(&mut self, t: f64) {
-        if self.pending.as_ref().is_some_and(|(at, _)| t >= *at)
+        if self.pending.as_ref().is_some_and(|(at, _)| self.due(t, *at))
             && let Some((_, p)) = self.pending.take()
         {
             self.plan = p;
@@ -397,9 +423,13 @@ where
         }
     }
 
-    /// The horizon end for a plan starting at `start`: t_f until t_crit, then start + T.
+    /// The horizon end for a plan starting at `start`: t_f until t_crit, then t_f or start + T
+    /// ([`HorizonPolicy`]).
     fn horizon_end(&self, start: f64) -> f64 {
-        if start >= self.settings.t_crit { start + self.horizon } else { self.tf }
+        match self.settings.horizon {
+            HorizonPolicy::Receding if start >= self.settings.t_crit => start + self.horizon,
+            _ => self.tf,
+        }
     }
 
     /// One real-time iteration on [start, end] from x0 (first control u0): the feedback phase
@@ -412,7 +442,8 @@ where
         x0: &SVector<f64, NX>,
         u0: Option<&SVector<f64, NU>>,
     ) -> Result<Option<LglSolution<NX, NU>>, NmpcError> {
-        let ready = self.prepared.take() == Some((start, self.soft_on));
+        let ready = self.is_prepared(start);
+        self.prepared = None;
         let s = if self.soft_on { &mut self.soft } else { &mut self.hard };
         if !ready {
             s.set_horizon(start, end)?;
@@ -442,7 +473,7 @@ where
     fn prepare_next(&mut self, start: f64) {
         let soft = self.soft_on || start >= self.settings.t_crit;
         let end = self.horizon_end(start);
-        if !(end - start > 1e-9 * end.abs().max(1.0)) {
+        if !self.solvable(start, end) {
             return;
         }
         let Some((_, plan)) = &self.pending else { return };

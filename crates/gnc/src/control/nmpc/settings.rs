@@ -38,6 +38,31 @@ pub enum IterationMode {
     RealTimeIteration,
 }
 
+/// Where the horizon ends once the plan start has reached t_crit (seed §5.3.3).
+///
+/// Before t_crit every plan ends at the problem's fixed final time t_f. The seed then offers two
+/// readings of "switch at t_crit": keep the mission's final time, with the terminal conditions
+/// soft so that the shrinking problem stays well posed as t_f − t₀ → 0 (the seed's reason for
+/// the soft switch: "the final time may be fixed by mission requirements, and hence as
+/// t_f − t₀ → 0 the optimal control problem becomes more and more ill-posed"), or carry a
+/// horizon of fixed length T = t_f − t_crit forward ("where stability is the main issue").
+/// With T = t_f − t_crit the clamped horizon [start, min(start + T, t_f)] *is* the fixed final
+/// time, so the default keeps t_f: a mission with a final time (the retrieval benchmark's
+/// eqs 68–69 impose x(t_f) = x_f) reaches its target at t_f. The literal receding horizon
+/// keeps the target T ahead of every plan, so the loop approaches it only asymptotically
+/// (≈ 3T later for the retrieval benchmark): selectable for regulation tasks.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum HorizonPolicy {
+    /// The horizon end stays at t_f after t_crit (a shrinking horizon with the soft terminal
+    /// penalty of eq 67); updates stop once the horizon is shorter than
+    /// [`NmpcSettings::min_horizon`] and the last plan is played out to t_f (the default).
+    #[default]
+    FixedFinalTime,
+    /// A receding horizon of fixed length T = t_f − t_crit: every plan from t_crit on ends at
+    /// start + T, past t_f.
+    Receding,
+}
+
 /// How the control between nodes is read from a plan.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Interpolation {
@@ -81,8 +106,8 @@ pub struct NmpcSettings<const NX: usize> {
     /// Iteration mode (default [`IterationMode::FullConvergence`]).
     pub mode: IterationMode,
     /// t_crit: from this plan start time on, the terminal conditions are soft (eq 67) and the
-    /// horizon recedes with fixed length T = t_f − t_crit (default +∞: never; must be below
-    /// the problem's t_f when finite).
+    /// horizon follows [`horizon`](Self::horizon) (default +∞: never; must be below the
+    /// problem's t_f when finite).
     pub t_crit: f64,
     /// n_crit: after this many consecutive failed solves the terminal conditions turn soft
     /// (default 3; ≥ 1).
@@ -96,6 +121,12 @@ pub struct NmpcSettings<const NX: usize> {
     pub compute_delay: ComputeDelay,
     /// RK4 steps per sample time of the state prediction (default 8; ≥ 1).
     pub prediction_steps: usize,
+    /// Where the horizon ends after t_crit (default [`HorizonPolicy::FixedFinalTime`]).
+    pub horizon: HorizonPolicy,
+    /// Shortest horizon that is still solved (model time units, default 0; ≥ 0): with a
+    /// shrinking horizon, an update whose horizon would be shorter keeps the plan in force
+    /// (it runs to t_f) instead of re-solving a nearly degenerate problem.
+    pub min_horizon: f64,
 }
 
 impl<const NX: usize> Default for NmpcSettings<NX> {
@@ -110,6 +141,8 @@ impl<const NX: usize> Default for NmpcSettings<NX> {
             interpolation: Interpolation::default(),
             compute_delay: ComputeDelay::default(),
             prediction_steps: 8,
+            horizon: HorizonPolicy::default(),
+            min_horizon: 0.0,
         }
     }
 }
@@ -149,6 +182,9 @@ impl<const NX: usize> NmpcSettings<NX> {
                 );
             }
             _ => {}
+        }
+        if !(self.min_horizon.is_finite() && self.min_horizon >= 0.0) {
+            return bad("min_horizon", format!("must be finite and ≥ 0, got {}", self.min_horizon));
         }
         if self.prediction_steps == 0 {
             return bad("prediction_steps", "must be ≥ 1".into());

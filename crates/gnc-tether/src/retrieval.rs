@@ -17,9 +17,11 @@
 //! assert_eq!(sol.status, Status::Converged);
 //! ```
 
-use crate::rigid::ClassicTether;
+use crate::rigid::{ClassicReelTether, ClassicTether};
 use gnc::dynamics::Dynamics;
-use gnc::ocp::{LglSettings, LglSolution, LglSolver, NoPath, Ocp, OcpCost, OcpError, SqpSettings};
+use gnc::ocp::{
+    LglSettings, LglSolution, LglSolver, NoPath, Ocp, OcpCost, OcpError, PathConstraints, SqpSettings,
+};
 use gnc::scalar::Scalar;
 use nalgebra::{SVector, Vector1, Vector4};
 
@@ -44,6 +46,41 @@ impl OcpCost<4, 1> for LengthAccelerationCost {
         xdot[3] * xdot[3]
     }
 }
+
+/// The running cost of the reel form ([`ClassicReelTether`]): the same L = (Λ″)², here the
+/// input squared.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ReelAccelerationCost;
+
+impl OcpCost<4, 1> for ReelAccelerationCost {
+    fn lagrange<S: Scalar>(&self, _t: S, _x: &SVector<S, 4>, u: &SVector<S, 1>) -> S {
+        u[0] * u[0]
+    }
+    fn lagrange_with_rates<S: Scalar>(
+        &self,
+        _t: S,
+        _x: &SVector<S, 4>,
+        _u: &SVector<S, 1>,
+        _p: &SVector<S, 0>,
+        xdot: &SVector<S, 4>,
+    ) -> S {
+        xdot[3] * xdot[3]
+    }
+}
+
+/// The tension of the reel form as a path constraint, g = u_T(x, Λ″) (nondimensional): the
+/// tension bounds of seed eq 70 when the reel, not the tension, is the input.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TensionPath;
+
+impl PathConstraints<4, 1, 1, 0> for TensionPath {
+    fn g<S: Scalar>(&self, _t: S, x: &SVector<S, 4>, u: &SVector<S, 1>, _p: &SVector<S, 0>) -> SVector<S, 1> {
+        SVector::<S, 1>::new(ClassicReelTether::tension(x, u[0]))
+    }
+}
+
+/// The reel form of the length transfer: input Λ″, tension bounds as a path constraint.
+pub type ReelTransferOcp = Ocp<ClassicReelTether, ReelAccelerationCost, TensionPath, 4, 1, 1>;
 
 /// The optimal-control problem type of retrieval and deployment.
 pub type TransferOcp = Ocp<ClassicTether, LengthAccelerationCost, NoPath, 4, 1, 0>;
@@ -129,6 +166,23 @@ impl TransferProblem {
             .build()
     }
 
+    /// The same problem with the reel acceleration Λ″ as the input ([`ClassicReelTether`]): the
+    /// same cost and boundary conditions, the tension bounds u_min ≤ u_T(x, Λ″) ≤ u_max as a
+    /// path constraint. Its optimum is the tension problem's, with Λ″ = Λ[(θ′+1)² − 1 +
+    /// 3cos²θ] − u_T.
+    ///
+    /// # Errors
+    /// As [`validate`](Self::validate).
+    pub fn reel_ocp(&self) -> Result<ReelTransferOcp, OcpError> {
+        self.validate()?;
+        Ocp::builder(ClassicReelTether, ReelAccelerationCost)
+            .horizon(self.tau0, self.tauf)
+            .initial_state(self.x0)
+            .terminal_state(self.xf)
+            .path(TensionPath, Vector1::new(self.u_min), Vector1::new(self.u_max.unwrap_or(f64::INFINITY)))
+            .build()
+    }
+
     /// A solver for this problem.
     ///
     /// # Errors
@@ -163,6 +217,21 @@ pub fn solve(
     let mut s = problem.solver(lgl, sqp)?;
     let (x, u) = problem.guess();
     s.solve_from(x, u)
+}
+
+/// Transcribe and solve the reel form of `problem` ([`TransferProblem::reel_ocp`]) cold: the
+/// states of [`TransferProblem::guess`], the reel acceleration that the guessed tension implies.
+///
+/// # Errors
+/// Invalid parameters or settings, or non-finite values during the solve.
+pub fn solve_reel(
+    problem: &TransferProblem,
+    lgl: LglSettings,
+    sqp: SqpSettings,
+) -> Result<LglSolution<4, 1>, OcpError> {
+    let mut s = LglSolver::new(problem.reel_ocp()?, lgl, sqp)?;
+    let (x, u) = problem.guess();
+    s.solve_from(&x, |t: f64| Vector1::new(ClassicReelTether::tension(&x(t), u(t)[0])))
 }
 
 #[cfg(test)]

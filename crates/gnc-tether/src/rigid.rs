@@ -29,14 +29,53 @@ use nalgebra::SVector;
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ClassicTether;
 
+/// The classic model's equations, shared by the tension and the reel forms: θ'' and the
+/// tension-free part of Λ'', Λ[(θ'+1)² − 1 + 3cos²θ] (so that Λ'' = that − u for a tension u).
+pub fn classic_accelerations<S: Scalar>(x: &SVector<S, 4>) -> (S, S) {
+    let (th, dth, l, dl) = (x[0], x[1], x[2], x[3]);
+    let (s, c) = th.sin_cos();
+    let w = dth + cst::<S>(1.0);
+    let ddth = -cst::<S>(2.0) * w * dl / l - cst::<S>(3.0) * s * c;
+    (ddth, l * (w * w - cst::<S>(1.0) + cst::<S>(3.0) * c * c))
+}
+
 impl Dynamics<4, 1> for ClassicTether {
     fn f<S: Scalar>(&self, _tau: S, x: &SVector<S, 4>, u: &SVector<S, 1>) -> SVector<S, 4> {
-        let (th, dth, l, dl) = (x[0], x[1], x[2], x[3]);
-        let (s, c) = th.sin_cos();
-        let w = dth + cst::<S>(1.0);
-        let ddth = -cst::<S>(2.0) * w * dl / l - cst::<S>(3.0) * s * c;
-        let ddl = l * (w * w - cst::<S>(1.0) + cst::<S>(3.0) * c * c) - u[0];
-        SVector::<S, 4>::new(dth, ddth, dl, ddl)
+        let (ddth, free) = classic_accelerations(x);
+        SVector::<S, 4>::new(x[1], ddth, x[3], free - u[0])
+    }
+}
+
+/// The classic model with the reel acceleration as its input (spec §1, "reel speed or reel
+/// acceleration" control): state `[θ, θ', Λ, Λ']` as [`ClassicTether`], input `[Λ'']` (per rad²
+/// of orbit); the tension follows from the same length equation,
+/// u_T = Λ[(θ'+1)² − 1 + 3cos²θ] − Λ'' ([`ClassicReelTether::tension`]). A reel-rate command is
+/// this model's Λ' (the NMPC plans Λ'' and commands the rate it integrates to).
+///
+/// ```
+/// use gnc::dynamics::Dynamics;
+/// use gnc_tether::rigid::{ClassicReelTether, ClassicTether};
+/// use nalgebra::{Vector1, Vector4};
+/// let x = Vector4::new(0.1, -0.2, 0.8, -0.05);
+/// let a = ClassicReelTether.f(0.0, &x, &Vector1::new(0.3));
+/// let b = ClassicTether.f(0.0, &x, &Vector1::new(ClassicReelTether::tension(&x, 0.3)));
+/// assert!((a - b).norm() < 1e-15);
+/// ```
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ClassicReelTether;
+
+impl ClassicReelTether {
+    /// The nondimensional tension u_T = T/(m* n² L_ref) that the reel acceleration `ddl`
+    /// implies at state `x`.
+    pub fn tension<S: Scalar>(x: &SVector<S, 4>, ddl: S) -> S {
+        classic_accelerations(x).1 - ddl
+    }
+}
+
+impl Dynamics<4, 1> for ClassicReelTether {
+    fn f<S: Scalar>(&self, _tau: S, x: &SVector<S, 4>, u: &SVector<S, 1>) -> SVector<S, 4> {
+        let (ddth, _) = classic_accelerations(x);
+        SVector::<S, 4>::new(x[1], ddth, x[3], u[0])
     }
 }
 

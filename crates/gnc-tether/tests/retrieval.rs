@@ -198,3 +198,21 @@ fn converges_from_poor_guesses() {
     let without = p.solver(lgl(32), set).unwrap().solve_from(&x, &u).unwrap();
     assert_eq!((with.iterations, with.cost), (without.iterations, without.cost));
 }
+
+#[test]
+fn the_reel_form_has_the_tension_forms_optimum() {
+    // Same problem, the input changed by Λ″ = Λ[(θ′+1)² − 1 + 3cos²θ] − u_T: same J*, same
+    // states, and the reel form's implied tension is the tension form's control. Both solves
+    // converge to the SQP's tolerances, so they agree to about those (1e-6 relative on J*).
+    use gnc_tether::retrieval::solve_reel;
+    use gnc_tether::rigid::ClassicReelTether;
+    let p = TransferProblem::retrieval();
+    let a = retrieval(32);
+    let b = solve_reel(&p, lgl(32), SqpSettings::default()).unwrap();
+    assert_eq!(b.status, Status::Converged);
+    assert!((a.cost - b.cost).abs() <= 1e-6 * a.cost, "J {} vs {}", a.cost, b.cost);
+    for k in 0..a.t.len() {
+        assert!((a.x[k] - b.x[k]).amax() < 1e-5, "node {k}");
+        assert!((ClassicReelTether::tension(&b.x[k], b.u[k][0]) - a.u[k][0]).abs() < 1e-4, "node {k}");
+    }
+}

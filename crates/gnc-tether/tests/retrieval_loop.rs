@@ -4,7 +4,7 @@
 //!
 //! The runs use a 10 s sample and N = 16 to stay short; the built-in scenario uses 1 s, N = 32.
 
-use gnc_tether::retrieval_loop::{DelayModel, Strategy, TetherRetrieval};
+use gnc_tether::retrieval_loop::{ControlInput, DelayModel, Horizon, Strategy, TetherRetrieval};
 
 fn quick() -> TetherRetrieval {
     TetherRetrieval {
@@ -94,12 +94,17 @@ fn prediction_keeps_the_control_continuous_and_latest_information_jumps() {
 
 #[test]
 fn the_closed_loop_on_the_multibody_truth_converges_to_the_target() {
-    // The receding horizon (T = 6 after t_crit = 4) keeps the terminal target ahead of the loop,
-    // so by the end of the Fig. 6 run (τ = 10) the tether is partly retrieved, and it settles on
-    // the target [θ, Λ] = [0, 0.1] later. Band: the 2 % on Λ and 0.05 rad on θ.
+    // Default (fixed final time, soft after t_crit): on the target at τ_f = 10. Band: the
+    // issue's 2 % on Λ and 0.05 rad on θ.
     let fig6 = TetherRetrieval { tau_end_rad: 10.0, ..quick() }.simulate(2).unwrap();
+    assert!((fig6.final_lambda - 0.1).abs() < 0.002, "Λ = {}", fig6.final_lambda);
+    assert!(fig6.final_theta.abs() < 0.05, "θ = {}", fig6.final_theta);
+    // The literal receding horizon (T = 6 after t_crit = 4) keeps the terminal target ahead of
+    // the loop, so by τ = 10 the tether is partly retrieved, and it settles on the target later.
+    let receding = TetherRetrieval { horizon: Horizon::Receding, ..quick() };
+    let fig6 = TetherRetrieval { tau_end_rad: 10.0, ..receding.clone() }.simulate(2).unwrap();
     assert!(fig6.final_lambda < 0.35 && fig6.final_lambda > 0.1, "{}", fig6.final_lambda);
-    let long = TetherRetrieval { tau_end_rad: 30.0, ..quick() }.simulate(2).unwrap();
+    let long = TetherRetrieval { tau_end_rad: 30.0, ..receding }.simulate(2).unwrap();
     assert_eq!(long.stats.failed_solves, 0);
     assert!((long.final_lambda - 0.1).abs() < 0.002, "Λ = {}", long.final_lambda);
     assert!(long.final_theta.abs() < 0.05, "θ = {}", long.final_theta);
@@ -118,6 +123,14 @@ fn bad_input_names_the_field() {
     let mut p = quick();
     p.params.eccentricity = 0.1;
     assert_eq!(p.validate().unwrap_err().key, "params.eccentricity");
-    assert!(toml::from_str::<TetherRetrieval>("input = \"reel_rate\"").is_err());
+    let e = TetherRetrieval { min_horizon_rad: -1.0, ..quick() }.validate().unwrap_err();
+    assert_eq!(e.key, "min_horizon_rad");
+    let s: TetherRetrieval = toml::from_str("control = \"reel_accel\"").unwrap();
+    assert_eq!(s.control, ControlInput::ReelAccel);
+    let s: TetherRetrieval = toml::from_str("input = \"reel_rate\"").unwrap();
+    assert_eq!(s.control, ControlInput::ReelRate);
+    assert!(toml::from_str::<TetherRetrieval>("control = \"reel\"").is_err());
+    assert!(toml::from_str::<TetherRetrieval>("horizon = \"moving\"").is_err());
     assert!(toml::from_str::<TetherRetrieval>("bogus = 1").is_err());
 }
+

@@ -4,6 +4,8 @@
 
 mod bench;
 mod cart_pendulum;
+mod cmd_merge;
+mod cmd_montecarlo;
 mod cmd_replay;
 mod cmd_solve;
 mod cmd_validate;
@@ -41,7 +43,15 @@ enum Command {
         /// files' `env.preset`.
         #[arg(long)]
         preset: Option<String>,
+        /// Run a Monte Carlo campaign of N runs of the scenario (tether-retrieval) instead.
+        #[arg(long, value_name = "N")]
+        monte_carlo: Option<usize>,
+        /// With --monte-carlo: run only shard i of n (runs k with k mod n = i).
+        #[arg(long, value_name = "i/n", requires = "monte_carlo")]
+        shard: Option<String>,
     },
+    /// Combine the shard folders of a Monte Carlo campaign into the unsharded run's files.
+    Merge(cmd_merge::MergeArgs),
     /// List the built-in scenarios.
     Scenarios,
     /// Solve an optimal-control benchmark problem (LGL pseudospectral, sparse SQP).
@@ -65,7 +75,23 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
-        Command::Run { scenario, out, seed, resume, preset } => {
+        Command::Run { scenario, out, seed, monte_carlo: Some(n), shard, .. } => {
+            let s = match scenario.as_deref().map(scenario::load) {
+                Some(Ok(s)) => s,
+                Some(Err(e)) => {
+                    eprintln!("error: {e}");
+                    return ExitCode::from(2);
+                }
+                None => {
+                    eprintln!("error: --monte-carlo needs a scenario (e.g. tether-retrieval)");
+                    return ExitCode::from(2);
+                }
+            };
+            let seed = seed.unwrap_or(s.seed);
+            code(cmd_montecarlo::run(&s, &out, seed, n, shard.as_deref()))
+        }
+        Command::Merge(args) => code(cmd_merge::run(&args)),
+        Command::Run { scenario, out, seed, resume, preset, .. } => {
             let preset = match preset.as_deref().map(gnc_rocket::params::Preset::parse).transpose() {
                 Ok(p) => p,
                 Err(e) => {

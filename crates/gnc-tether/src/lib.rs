@@ -16,7 +16,9 @@
 //!   Fig. 7 closed loop).
 //! - [`scenario`]: the `tether-estimation` scenario (run on the harness); [`plot`]: a small SVG line-plot writer.
 //! - [`retrieval_loop`]: the `tether-retrieval` scenario, the seed's Fig. 6/7 closed loop —
-//!   multibody truth, sensors, CKF and the pseudospectral NMPC on the harness.
+//!   multibody truth, sensors, CKF and the pseudospectral NMPC on the harness (tension, reel
+//!   rate or reel acceleration control); [`retrieval_mc`]: its Monte Carlo campaigns, sharded
+//!   and merged.
 //! - [`bench`](mod@bench): the estimator figures of `gnc bench`; the retrieval benchmark of the seed's
 //!   section 5.4 lives in `retrieval` and `bench_ocp`.
 #![deny(missing_docs)]
@@ -30,6 +32,7 @@ pub mod params;
 pub mod plot;
 pub mod retrieval;
 pub mod retrieval_loop;
+pub mod retrieval_mc;
 pub mod rigid;
 pub mod scenario;
 pub mod sensors;

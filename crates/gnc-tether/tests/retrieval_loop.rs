@@ -134,3 +134,23 @@ fn bad_input_names_the_field() {
     assert!(toml::from_str::<TetherRetrieval>("bogus = 1").is_err());
 }
 
+#[test]
+fn monte_carlo_shards_merged_equal_the_whole_campaign_bit_for_bit() {
+    use gnc_tether::retrieval_mc::{McSettings, Shard, files, merge, parse_rows_csv, rows_csv};
+    let s = TetherRetrieval { tau_end_rad: 0.3, ..quick() };
+    let whole = McSettings::new(5, 9);
+    let all = s.monte_carlo(&whole, &|| ()).unwrap();
+    assert_eq!(all.iter().map(|r| r.run).collect::<Vec<_>>(), vec![0, 1, 2, 3, 4]);
+    // Different runs draw different initial states and noise.
+    assert_ne!(all[0].offset, all[1].offset);
+    assert_ne!(all[0].final_lambda.to_bits(), all[1].final_lambda.to_bits());
+    let shards: Vec<_> = (0..2)
+        .map(|i| {
+            let rows =
+                s.monte_carlo(&McSettings { shard: Shard { index: i, count: 2 }, ..whole }, &|| ()).unwrap();
+            parse_rows_csv(&rows_csv(&rows)).unwrap()
+        })
+        .collect();
+    let merged = merge(shards, 5).unwrap();
+    assert_eq!(files(&merged), files(&all));
+}

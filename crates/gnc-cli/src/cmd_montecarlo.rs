@@ -1,0 +1,131 @@
+//! `gnc run SCENARIO --monte-carlo N [--shard i/n]`: a Monte Carlo campaign of a
+//! `tether-retrieval` scenario ([`gnc_tether::retrieval_mc`]), in parallel with a progress bar.
+//!
+//! The whole campaign writes `OUT/<name>/monte-carlo/`; shard i of n writes
+//! `OUT/<name>/monte-carlo-shard-<i>-of-<n>/` with its rows only and a `shard.json`, and
+//! `gnc merge` ([`crate::cmd_merge`]) turns the shard folders into the whole campaign's files.
+//! Files: `campaign.json` (what was run), `input.toml` (the scenario text), `runs.csv` (one row
+//! per run), `summary.json` (the terminal-error distribution of the rows present).
+
+use crate::scenario::{Kind, Scenario};
+use gnc::sim::output::OutputSet;
+use gnc_tether::retrieval_mc::{self, Dispersion, McSettings, Shard};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// What a campaign ran: identical in every shard of it and in the merged result.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Campaign {
+    /// Scenario name.
+    pub scenario: String,
+    /// Campaign seed.
+    pub seed: u64,
+    /// Runs in the whole campaign.
+    pub runs: usize,
+    /// Initial-state dispersion (σ per component).
+    pub dispersion: Dispersion,
+    /// The fixed compute delay that replaced a measured one (s).
+    pub delay_s: f64,
+}
+
+/// The folder of a campaign (`shard` = None) or of one shard of it.
+pub fn folder(out: &Path, name: &str, shard: Option<Shard>) -> PathBuf {
+    match shard {
+        None => out.join(name).join("monte-carlo"),
+        Some(s) => out.join(name).join(format!("monte-carlo-shard-{}-of-{}", s.index, s.count)),
+    }
+}
+
+/// The campaign's files, ready to commit (shared by the run and by `gnc merge`).
+pub fn output(
+    campaign: &Campaign,
+    text: &str,
+    rows: &[retrieval_mc::McRow],
+    shard: Option<Shard>,
+) -> OutputSet {
+    let mut out = OutputSet::new();
+    out.add("campaign.json", serde_json::to_string_pretty(campaign).expect("serialisable") + "\n");
+    out.add("input.toml", text.to_string());
+    for (name, body) in retrieval_mc::files(rows) {
+        out.add(name, body);
+    }
+    if let Some(s) = shard {
+        out.add("shard.json", serde_json::to_string_pretty(&s).expect("serialisable") + "\n");
+    }
+    out
+}
+
+/// Run the campaign; returns the exit code (2 bad arguments, 1 a failed run or write).
+pub fn run(s: &Scenario, out: &Path, seed: u64, runs: usize, shard: Option<&str>) -> i32 {
+    let Kind::TetherRetrieval(sc) = &s.kind else {
+        eprintln!(
+            "error: --monte-carlo: scenario `{}` is a {}, only tether-retrieval has campaigns",
+            s.name,
+            s.kind.name()
+        );
+        return 2;
+    };
+    let shard = match shard.map(Shard::parse).transpose() {
+        Ok(v) => v,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return 2;
+        }
+    };
+    let settings = McSettings { shard: shard.unwrap_or(Shard::ALL), ..McSettings::new(runs, seed) };
+    if let Err(e) = settings.validate() {
+        eprintln!("error: --monte-carlo: {e}");
+        return 2;
+    }
+    let mine = settings.shard.runs(runs).count();
+    let bar = indicatif::ProgressBar::new(mine as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} runs, {elapsed} (eta {eta})")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    bar.set_message(format!("{} Monte Carlo", s.name));
+    let rows = match sc.monte_carlo(&settings, &|| bar.inc(1)) {
+        Ok(r) => r,
+        Err(e) => {
+            bar.abandon();
+            eprintln!("error: scenario `{}` Monte Carlo failed: {e}", s.name);
+            return 1;
+        }
+    };
+    bar.finish();
+    let campaign = Campaign {
+        scenario: s.name.clone(),
+        seed,
+        runs,
+        dispersion: settings.dispersion,
+        delay_s: settings.delay_s,
+    };
+    let dir = folder(out, &s.name, shard);
+    if let Err(e) = output(&campaign, &s.text, &rows, shard).commit(&dir) {
+        eprintln!("error: writing results: {e}");
+        return 1;
+    }
+    print_summary(&retrieval_mc::summarize(&rows), &dir);
+    0
+}
+
+/// One paragraph on stdout.
+pub fn print_summary(m: &retrieval_mc::McSummary, dir: &Path) {
+    println!(
+        "{} runs, {} ({:.1} %) within |Λ−0.1| ≤ 0.002 and |θ| ≤ 0.05 rad; |Λ−0.1| mean {:.2e} p95 {:.2e} max {:.2e}; \
+         |θ| mean {:.2e} p95 {:.2e} max {:.2e} rad; failed solves {}, fallbacks {} → {}",
+        m.runs,
+        m.accepted,
+        100.0 * m.fraction_accepted,
+        m.lambda_error_mean,
+        m.lambda_error_p95,
+        m.lambda_error_max,
+        m.theta_error_mean,
+        m.theta_error_p95,
+        m.theta_error_max,
+        m.failed_solves,
+        m.fallbacks,
+        dir.display()
+    );
+}

@@ -13,8 +13,8 @@
 //! And the predictive controller's update (`gnc::control::nmpc`) in the loop of the seed's
 //! Fig. 6 case, on the rigid model (the multibody truth, sensors and CKF are the harness's):
 //! retrieval with N = 32, a 1 s sample time at 400 km (≈ 1.13e-3 rad of orbit), τ from 0 to
-//! 10, receding horizon and soft terminal conditions after τ = 4, prediction and continuity
-//! on; the truth starts off the reference by [`WARM_PERTURBATION`] and follows the rigid model
+//! 10, soft terminal conditions after τ = 4 with the final time kept (no re-solve in the last
+//! 0.02 rad, as the scenario), prediction and continuity on; the truth starts off the reference by [`WARM_PERTURBATION`] and follows the rigid model
 //! under the applied control. One timed run is one update (plus one RK4 step of the truth, a
 //! few µs); the loop restarts from τ = 0 when it reaches τ = 10.
 //!
@@ -23,6 +23,11 @@
 //!   and the preparation of the next update together — all the CPU time of a sample, as
 //!   acados' 151 µs = 82 preparation + 69 feedback (target ≤ 0.15 ms). The feedback phase
 //!   alone (the compute delay) is printed by `examples/nmpc_fig6.rs --rti`.
+//!
+//! And the whole loop: `sim.retrieval_fig6`, the wall time of one run of the built-in
+//! `tether-retrieval` scenario (the seed's Fig. 6 case, ≈ 8 840 samples: multibody truth, three
+//! sensors, CKF, NMPC with one real-time iteration per update, tension control), one run
+//! (it lasts seconds; target ≤ 20 s on a 2-core machine).
 
 use crate::bench_ocp::WARM_PERTURBATION;
 use crate::estimation::{PlanarTensionReel, planar_process};
@@ -30,7 +35,7 @@ use crate::params::TetherParams;
 use crate::retrieval::{LengthAccelerationCost, TransferProblem};
 use crate::rigid::ClassicTether;
 use gnc::bench::{Figure, Unit, time_per_call, time_runs};
-use gnc::control::nmpc::{IterationMode, Nmpc, NmpcSettings};
+use gnc::control::nmpc::{HorizonPolicy, IterationMode, Nmpc, NmpcSettings};
 use gnc::dynamics::Dynamics;
 use gnc::dynamics::MeasurementModel;
 use gnc::estimate::{Ckf, Ekf, Filter, SrCkf, Ukf, UkfSettings};
@@ -147,7 +152,26 @@ pub fn figures_where(keep: &dyn Fn(&str) -> bool) -> Vec<Figure> {
             out.extend(nmpc_update(name, mode));
         }
     }
+    if keep("sim.retrieval_fig6") {
+        out.extend(fig6_loop());
+    }
     out
+}
+
+/// `sim.retrieval_fig6`: one run of the built-in scenario's loop (`None` when it fails).
+fn fig6_loop() -> Option<Figure> {
+    use crate::retrieval_loop::{Iteration, TetherRetrieval};
+    // scenarios/tether-retrieval.toml: the defaults with one real-time iteration per update.
+    let s = TetherRetrieval { iteration: Iteration::Rti, ..Default::default() };
+    let clock = std::time::Instant::now();
+    let run = s.simulate(1).ok()?;
+    std::hint::black_box(run.final_lambda);
+    Some(Figure {
+        name: "sim.retrieval_fig6".into(),
+        median: clock.elapsed().as_secs_f64(),
+        unit: Unit::S,
+        p99: None,
+    })
 }
 
 /// Time budget of an NMPC figure (s).
@@ -164,6 +188,8 @@ fn fig6_driver(mode: IterationMode) -> Option<RetrievalNmpc> {
         sample_time: TetherParams::default().mean_motion_rad_s(),
         t_crit: 4.0,
         mode,
+        horizon: HorizonPolicy::FixedFinalTime,
+        min_horizon: 0.02,
         ..Default::default()
     };
     Nmpc::new(p.ocp().ok()?, reference, lgl, SqpSettings::default(), settings).ok()

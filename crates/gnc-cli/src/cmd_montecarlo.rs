@@ -114,7 +114,7 @@ pub fn run(s: &Scenario, out: &Path, seed: u64, runs: usize, shard: Option<&str>
 pub fn print_summary(m: &retrieval_mc::McSummary, dir: &Path) {
     println!(
         "{} runs, {} ({:.1} %) within |Λ−0.1| ≤ 0.002 and |θ| ≤ 0.05 rad; |Λ−0.1| mean {:.2e} p95 {:.2e} max {:.2e}; \
-         |θ| mean {:.2e} p95 {:.2e} max {:.2e} rad; failed solves {}, fallbacks {} → {}",
+         |θ| mean {:.2e} p95 {:.2e} max {:.2e} rad; failed runs {}, failed solves {}, fallbacks {} → {}",
         m.runs,
         m.accepted,
         100.0 * m.fraction_accepted,
@@ -124,6 +124,7 @@ pub fn print_summary(m: &retrieval_mc::McSummary, dir: &Path) {
         m.theta_error_mean,
         m.theta_error_p95,
         m.theta_error_max,
+        m.failed_runs,
         m.failed_solves,
         m.fallbacks,
         dir.display()

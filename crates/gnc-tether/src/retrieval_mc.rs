@@ -22,6 +22,8 @@
 //! `runs.csv` (one row per run, in k order, floats printed to round-trip exactly) and
 //! `summary.json` ([`McSummary`]: the fraction of runs meeting the issue's acceptance —
 //! |Λ(τ_end) − 0.1| ≤ 0.002 and |θ(τ_end)| ≤ 0.05 rad — and the mean and p95 of both errors).
+//! A run that stops with an error (e.g. the filter's covariance losing positive definiteness)
+//! is kept as a failed row, counted and not accepted: one bad draw does not abort a campaign.
 
 use crate::retrieval_loop::{DelayModel, TetherRetrieval};
 use gnc::config::{InvalidField, check};
@@ -165,6 +167,9 @@ pub struct McRow {
     pub failed_solves: usize,
     /// Fallbacks (the plan in force kept).
     pub fallbacks: usize,
+    /// The run stopped with an error (a plant or estimator failure, e.g. a filter covariance
+    /// that lost positive definiteness): its final values are NaN and it is not accepted.
+    pub run_failed: bool,
 }
 
 impl McRow {
@@ -175,7 +180,7 @@ impl McRow {
 }
 
 const HEADER: &str = "run,seed,theta0_rad,theta_rate0,lambda0,lambda_rate0,final_lambda,final_theta_rad,\
-max_abs_theta_rad,failed_solves,fallbacks,ok";
+max_abs_theta_rad,failed_solves,fallbacks,run_failed,ok";
 
 /// The CSV of `rows` (header, then one line per row; floats in Rust's shortest round-trip form).
 pub fn rows_csv(rows: &[McRow]) -> String {
@@ -184,7 +189,7 @@ pub fn rows_csv(rows: &[McRow]) -> String {
     for r in rows {
         let o = r.offset;
         s.push_str(&format!(
-            "{},{},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{},{},{}\n",
+            "{},{},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{},{},{},{}\n",
             r.run,
             r.seed,
             o[0],
@@ -196,6 +201,7 @@ pub fn rows_csv(rows: &[McRow]) -> String {
             r.max_abs_theta,
             r.failed_solves,
             r.fallbacks,
+            u8::from(r.run_failed),
             u8::from(r.ok())
         ));
     }
@@ -215,8 +221,8 @@ pub fn parse_rows_csv(text: &str) -> Result<Vec<McRow>, String> {
     for (i, line) in lines.enumerate() {
         let bad = |what: &str| format!("line {}: {what}: `{line}`", i + 2);
         let c: Vec<&str> = line.split(',').collect();
-        if c.len() != 12 {
-            return Err(bad("expected 12 fields"));
+        if c.len() != 13 {
+            return Err(bad("expected 13 fields"));
         }
         let f = |j: usize| c[j].parse::<f64>().map_err(|_| bad("not a number"));
         let u = |j: usize| c[j].parse::<usize>().map_err(|_| bad("not a count"));
@@ -229,6 +235,7 @@ pub fn parse_rows_csv(text: &str) -> Result<Vec<McRow>, String> {
             max_abs_theta: f(8)?,
             failed_solves: u(9)?,
             fallbacks: u(10)?,
+            run_failed: u(11)? != 0,
         });
     }
     Ok(rows)
@@ -239,6 +246,8 @@ pub fn parse_rows_csv(text: &str) -> Result<Vec<McRow>, String> {
 pub struct McSummary {
     /// Runs summarised.
     pub runs: usize,
+    /// Runs that stopped with an error (not accepted; left out of the error statistics).
+    pub failed_runs: usize,
     /// Runs meeting the acceptance band.
     pub accepted: usize,
     /// accepted / runs.
@@ -275,11 +284,13 @@ fn stats(mut v: Vec<f64>) -> (f64, f64, f64) {
 
 /// Summarise `rows` (in any order).
 pub fn summarize(rows: &[McRow]) -> McSummary {
-    let (lm, lp, lx) = stats(rows.iter().map(|r| (r.final_lambda - LAMBDA_TARGET).abs()).collect());
-    let (tm, tp, tx) = stats(rows.iter().map(|r| r.final_theta.abs()).collect());
+    let done = || rows.iter().filter(|r| !r.run_failed);
+    let (lm, lp, lx) = stats(done().map(|r| (r.final_lambda - LAMBDA_TARGET).abs()).collect());
+    let (tm, tp, tx) = stats(done().map(|r| r.final_theta.abs()).collect());
     let accepted = rows.iter().filter(|r| r.ok()).count();
     McSummary {
         runs: rows.len(),
+        failed_runs: rows.iter().filter(|r| r.run_failed).count(),
         accepted,
         fraction_accepted: accepted as f64 / rows.len().max(1) as f64,
         lambda_error_mean: lm,
@@ -325,8 +336,11 @@ impl TetherRetrieval {
     /// Run k of a campaign: the scenario with the truth's initial state dispersed and every
     /// stream seeded from [`run_seed`]; a measured compute delay becomes `settings.delay_s`.
     ///
+    /// A run that stops with an error after validation (a plant or estimator failure) is a
+    /// row with [`McRow::run_failed`] set, not an error of the campaign.
+    ///
     /// # Errors
-    /// As [`simulate`](Self::simulate), or an offset outside the scenario's accepted range.
+    /// Invalid fields.
     pub fn monte_carlo_run(
         &self,
         settings: &McSettings,
@@ -344,7 +358,23 @@ impl TetherRetrieval {
         if s.compute_delay == DelayModel::Measured {
             s.compute_delay = DelayModel::Fixed { delay_s: settings.delay_s };
         }
-        let run = s.simulate(seed)?;
+        let run = match s.simulate(seed) {
+            Ok(run) => run,
+            // The fields were validated: an error now is this run's failure, counted.
+            Err(_) => {
+                return Ok(McRow {
+                    run: k,
+                    seed,
+                    offset,
+                    final_lambda: f64::NAN,
+                    final_theta: f64::NAN,
+                    max_abs_theta: f64::NAN,
+                    failed_solves: 0,
+                    fallbacks: 0,
+                    run_failed: true,
+                });
+            }
+        };
         Ok(McRow {
             run: k,
             seed,
@@ -354,6 +384,7 @@ impl TetherRetrieval {
             max_abs_theta: run.max_abs_theta,
             failed_solves: run.stats.failed_solves,
             fallbacks: run.stats.fallbacks,
+            run_failed: false,
         })
     }
 
@@ -408,6 +439,7 @@ mod tests {
             max_abs_theta: 0.5,
             failed_solves: 2,
             fallbacks: 3,
+            run_failed: true,
         };
         let back = parse_rows_csv(&rows_csv(&[r])).unwrap();
         assert_eq!(back.len(), 1);
@@ -427,10 +459,13 @@ mod tests {
             max_abs_theta: 0.0,
             failed_solves: 0,
             fallbacks: 0,
+            run_failed: false,
         };
-        let rows = [row(0, 0.1, 0.0), row(1, 0.1019, 0.049), row(2, 0.103, 0.0), row(3, 0.1, 0.06)];
+        let mut nan = row(4, f64::NAN, f64::NAN);
+        nan.run_failed = true;
+        let rows = [row(0, 0.1, 0.0), row(1, 0.1019, 0.049), row(2, 0.103, 0.0), row(3, 0.1, 0.06), nan];
         let s = summarize(&rows);
-        assert_eq!((s.runs, s.accepted), (4, 2));
+        assert_eq!((s.runs, s.accepted, s.failed_runs), (5, 2, 1));
         assert!((s.lambda_error_max - 0.003).abs() < 1e-12);
         assert_eq!(s.theta_error_p95, 0.06);
     }

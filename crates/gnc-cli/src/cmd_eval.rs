@@ -15,7 +15,7 @@ pub struct EvalArgs {
     /// The controller: pid (designed by root locus), thesis-pid (the thesis's gains), lqr, mpc.
     #[arg(long, default_value = "mpc")]
     pub controller: String,
-    /// The cases: thesis (the 24) or dispersed:N[:SEED] (N drawn over the thesis envelope).
+    /// The cases: `thesis` (the 24) or `dispersed:N[:SEED]` (N drawn over the thesis envelope).
     #[arg(long, default_value = "thesis")]
     pub cases: String,
     /// Behaviour preset of the world: thesis or physical.

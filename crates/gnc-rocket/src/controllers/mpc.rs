@@ -355,11 +355,13 @@ impl LandingMpc {
             return self.u_prev;
         };
         let (lo, hi) = self.act.bounds(input.state[4]);
-        let lo: Vec<f64> = (0..3).map(|i| lo[i] / self.scale[i]).collect();
-        let hi: Vec<f64> = (0..3).map(|i| hi[i] / self.scale[i]).collect();
+        // Per step, so on the stack: the QP takes the inputs scaled by their ranges.
+        let sc = self.scale;
+        let scaled = |v: [f64; 3]| [v[0] / sc[0], v[1] / sc[1], v[2] / sc[2]];
+        let (lo, hi) = (scaled(lo), scaled(hi));
         let hover = d.hover_input();
-        let u_ref: Vec<f64> = (0..3).map(|i| hover[i] / self.scale[i]).collect();
-        let prev: Vec<f64> = (0..3).map(|i| self.u_prev[i] / self.scale[i]).collect();
+        let u_ref = scaled([hover[0], hover[1], hover[2]]);
+        let prev = scaled(self.u_prev);
         for (k, r) in self.reference.chunks_exact_mut(6).enumerate() {
             let t = (k + 1) as f64 * self.design.sample_s;
             r.copy_from_slice(&self.design.profile.reference(&input.state, self.h_td_m, t));

@@ -193,8 +193,38 @@ pub fn physics_rates(world: &RocketWorld, x: &SVector<f64, 6>, u: &SVector<f64, 
     SVector::<f64, 6>::new(a.vx, a.vz, (b.vx - a.vx) / dt, (b.vz - a.vz) / dt, a.omega, (l1 - l0) / (j * dt))
 }
 
+/// The two values of input `c` between which [`linearize_physics_fd`] takes its secant: u ± h,
+/// kept where the engines respond smoothly. A step through the thesis engine's thrust floor
+/// (0 below F₁/2) or into the side thrusters' dead zone measures the discontinuity, not the
+/// gain: the points are moved inside [F₁/2, F₁], across the dead zone (so the secant spans
+/// both sides at thrust), and inside the nozzle's range at body angle `theta`.
+fn input_secant(world: &RocketWorld, theta: f64, c: usize, u: f64, h: f64) -> (f64, f64) {
+    let vp = world.vehicle_params();
+    let thesis = world.preset() == crate::params::Preset::Thesis;
+    let (lo, hi) = match c {
+        0 if thesis => (0.5 * vp.main_thrust_n, vp.main_thrust_n),
+        0 => (0.0, vp.main_thrust_n),
+        1 => (-vp.side_thrust_n, vp.side_thrust_n),
+        _ if thesis => (theta - vp.gimbal_limit_rad, theta + vp.gimbal_limit_rad),
+        _ => (-vp.gimbal_limit_rad, vp.gimbal_limit_rad),
+    };
+    if c == 1 && thesis {
+        let dz = vp.side_dead_zone * vp.side_thrust_n;
+        if u.abs() < dz + h {
+            return (dz + h, -(dz + h));
+        }
+    }
+    let (mut p, mut m) = ((u + h).min(hi), (u - h).max(lo));
+    if p - m < h {
+        // At a bound: one-sided, the full step inside.
+        (p, m) = if p >= hi { (hi, hi - 2.0 * h) } else { (lo + 2.0 * h, lo) };
+    }
+    (p, m)
+}
+
 /// Linearise through the physics: central differences of [`physics_rates`] over each state and
-/// input component (the thesis's method), at `x` in absolute world coordinates.
+/// input component (the thesis's method), at `x` in absolute world coordinates; the input
+/// secants are kept where the engines respond smoothly (`input_secant`).
 pub fn linearize_physics_fd(
     world: &RocketWorld,
     x: &SVector<f64, 6>,
@@ -212,10 +242,11 @@ pub fn linearize_physics_fd(
         a.set_column(c, &((physics_rates(world, &xp, u) - physics_rates(world, &xm, u)) / (2.0 * hx[c])));
     }
     for c in 0..3 {
+        let (p, m) = input_secant(world, x[4], c, u[c], hu[c]);
         let (mut up, mut um) = (*u, *u);
-        up[c] += hu[c];
-        um[c] -= hu[c];
-        b.set_column(c, &((physics_rates(world, x, &up) - physics_rates(world, x, &um)) / (2.0 * hu[c])));
+        up[c] = p;
+        um[c] = m;
+        b.set_column(c, &((physics_rates(world, x, &up) - physics_rates(world, x, &um)) / (p - m)));
     }
     Linearization { f0: physics_rates(world, x, u), a, b }
 }

@@ -40,11 +40,10 @@ fn mpc_lands_softly_with_each_linearisation() {
     for lin in [Linearisation::Ad, Linearisation::Analytic, Linearisation::PhysicsFd] {
         let mut mpc =
             LandingMpc::new(MpcDesign { linearisation: lin, ..MpcDesign::default() }, &cfg).unwrap();
-        // Centred and tilted 5°; and 6.6 m off the centre moving towards it at 3 m/s (the
-        // physics finite differences land the centred cases; off the centre they do not yet:
-        // see the MPC's module docs).
-        let ids: &[usize] = if lin == Linearisation::PhysicsFd { &[1, 2] } else { &[2, 8] };
-        for &id in ids {
+        // Centred and tilted 5°; 6.6 m off the centre moving towards it at 3 m/s; and off the
+        // centre moving away, tilted (the physics finite differences need their input secants
+        // kept off the thrust floor and across the dead zone for these).
+        for id in [2, 8, 9] {
             let info = fly(&mut mpc, &cfg, id);
             assert_soft_touchdown(&info, &format!("{lin:?} case {id}"));
             assert_eq!(mpc.fallbacks(), 0, "{lin:?} case {id}");

@@ -122,3 +122,24 @@ fn three_linearisations_agree() {
     assert!((fd.b[(5, 1)] + d.l2_m / j).abs() / (d.l2_m / j) < 0.03);
     assert!((fd.a[(2, 4)] + u[0] / d.mass_kg).abs() / (u[0] / d.mass_kg) < 0.03);
 }
+
+#[test]
+fn physics_fd_steps_over_the_thesis_engines_discontinuities() {
+    // The thesis preset at its thrust floor with the side thrusters off: a plain central
+    // difference would step through the floor (0 below F₁/2) and inside the dead zone (no
+    // thrust) and measure the jumps. The secants are moved where the engines respond smoothly,
+    // so the input columns are the flight gains: ∂z̈/∂F_E = 1/m upright, the side thrust's push and
+    // torque −l₂/J, the gimbal's F_E/m and F_E l₁/J — each within 3 % of the AD Jacobian.
+    let w = RocketWorld::new(&WorldParams::default(), &VehicleParams::default(), Preset::Thesis, 16.5, 15.0)
+        .unwrap();
+    let d = DesignModel::from_world(&w);
+    let floor = 0.5 * w.vehicle_params().main_thrust_n;
+    let x = SVector::<f64, 6>::new(16.5, 15.0, 0.0, 0.0, 0.0, 0.0);
+    let u = SVector::<f64, 3>::new(floor, 0.0, 0.0);
+    let ad = linearize_ad(&d, &x, &u);
+    let fd = linearize_physics_fd(&w, &x, &u, &FdSteps::default());
+    for (r, c) in [(3, 0), (2, 1), (5, 1), (2, 2), (5, 2)] {
+        let rel = (fd.b[(r, c)] - ad.b[(r, c)]).abs() / ad.b[(r, c)].abs();
+        assert!(rel < 0.03, "B[{r},{c}]: physics FD {} AD {}", fd.b[(r, c)], ad.b[(r, c)]);
+    }
+}

@@ -28,10 +28,13 @@
 //! that are the actuators' real ones (the 259 N floor of the thesis engine, the nozzle's world
 //! clip moved with θ), a tilt kept within 0.1 rad so the gimbal can always out-torque the side
 //! thrusters, and a terminal penalty instead of the thesis's unreachable terminal equality. With
-//! the physics finite differences (the thesis's large steps) it lands 15/24: the slopes are
-//! noisy (f32 physics, ±50 N steps through the thrust floor) and the QP is rebuilt at almost
-//! every step (≈ 0.3 ms median); near the deck the perturbed copies touch it, so there the
-//! last flight linearisation is kept.
+//! the physics finite differences (the thesis's large steps) it lands 24/24 strict as well,
+//! once the input secants stay where the engines respond smoothly (inside [F₁/2, F₁] and
+//! across the side thrusters' dead zone: a ±50 N step through the thrust floor or a ±5 N step
+//! inside the dead zone measures the jump, not the gain, and with those slopes it landed
+//! 15/24). It costs ≈ 0.23 ms per step (nine perturbed physics steps, and the f32 physics'
+//! noise rebuilds the QP at almost every step); near the deck the perturbed copies touch it,
+//! so there the last flight linearisation is kept.
 
 use super::actuation::Actuators;
 use super::design::DesignConstants;

@@ -109,8 +109,29 @@ pub struct PidDesign {
     pub max_tilt_rad: f64,
     /// Design constants (default measured).
     pub constants: DesignConstants,
-    /// The descent reference.
+    /// The descent reference (default [`PidDesign::default_profile`]; fields left out of a
+    /// `[pid.profile]` table take [`DescentProfile::default`]'s values, not the PID's).
     pub profile: DescentProfile,
+}
+
+impl PidDesign {
+    /// The PID's descent reference: the shared profile with a faster lateral convergence
+    /// (τ_x 1 s), a smaller height hold (k = 1, k_v = 1 s) and a faster descent (τ 1.5 s).
+    /// Unlike the MPC and the LQR, which re-anchor the profile at the state every step, the PID
+    /// tracks one reference anchored at the start, so its hold does not follow the error; a
+    /// sweep of τ_x ∈ {1, 1.5, 2, 2.5} s, k ∈ {1, 2, 3}, k_v ∈ {1, …, 4} s, τ ∈ {1.5, 1.8, 2.2} s
+    /// on the thesis preset's 24 cases and 200 dispersed ones chose these (24 cases: 22 landed,
+    /// 12 strict; dispersed: 128/200 and 32/200, against 21/13 and 117/17 with the shared
+    /// profile).
+    pub fn default_profile() -> DescentProfile {
+        DescentProfile {
+            time_constant_s: 1.5,
+            lateral_time_constant_s: 1.0,
+            lateral_hold: 1.0,
+            lateral_speed_hold_s: 1.0,
+            ..DescentProfile::default()
+        }
+    }
 }
 
 impl Default for PidDesign {
@@ -121,7 +142,7 @@ impl Default for PidDesign {
             attitude_rise_s: 0.5,
             max_tilt_rad: 0.1,
             constants: DesignConstants::Measured,
-            profile: DescentProfile::default(),
+            profile: Self::default_profile(),
         }
     }
 }
@@ -249,8 +270,20 @@ impl LandingController for DesignedPid {
             .clamp(-self.design.max_tilt_rad, self.design.max_tilt_rad);
         // Attitude: the gimbal, with the side thrust's torque cancelled.
         let alpha = self.attitude.update(theta_ref, s[4]);
-        let phi = (d.inertia_kgm2 * alpha + fs * d.l2_m) / (fe.max(1.0) * d.l1_m);
-        self.act.action(&[fe, fs, phi.clamp(lo[2], hi[2])])
+        let fe_l1 = fe.max(1.0) * d.l1_m;
+        let phi = (d.inertia_kgm2 * alpha + fs * d.l2_m) / fe_l1;
+        let phi_sat = phi.clamp(lo[2], hi[2]);
+        // Attitude before position once the tilt is past what the lateral loop may ask for and
+        // the gimbal saturates (in the thesis preset its world clip leaves 15° − |θ|): the side
+        // thrusters then give the rest of the torque instead of the lateral push, whose torque
+        // F_S l₂ would tip the vehicle further.
+        let fs = if phi == phi_sat || s[4].abs() <= self.design.max_tilt_rad {
+            fs
+        } else {
+            let want = ((fe_l1 * phi_sat - d.inertia_kgm2 * alpha) / d.l2_m).clamp(lo[1], hi[1]);
+            self.act.applied(&[fe, want, 0.0], s[4])[1]
+        };
+        self.act.action(&[fe, fs, phi_sat])
     }
 }
 

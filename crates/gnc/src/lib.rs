@@ -2,8 +2,9 @@
 //!
 //! Domain-agnostic building blocks: model traits generic over the scalar ([`dynamics`]),
 //! integrators ([`integrate`]), linearisation and discretisation ([`linear`]), state estimation
-//! ([`estimate`]), optimal control ([`ocp`]), control laws ([`control`]) and the closed-loop
-//! harness ([`sim`]). This crate knows no vehicle.
+//! ([`estimate`]), optimal control ([`ocp`]), control laws ([`control`]), the closed-loop
+//! harness ([`sim`]) and environments with Gymnasium semantics for learning ([`env`]). This
+//! crate knows no vehicle.
 //!
 //! The models are continuous-time systems ẋ = f(t, x, u; p), y = h(t, x, u; p); one definition
 //! written against [`Scalar`] serves simulation (f64), estimation and optimisation (its exact
@@ -14,6 +15,7 @@ pub mod bench;
 pub mod config;
 pub mod control;
 pub mod dynamics;
+pub mod env;
 pub mod estimate;
 pub mod integrate;
 pub mod linear;

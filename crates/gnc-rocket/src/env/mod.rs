@@ -1,10 +1,10 @@
 //! The landing environment with Gymnasium semantics, its disturbances and a parallel batch.
 //!
-//! [`Env`] is the small generic interface (`reset(seed, options) -> (obs, info)`,
-//! `step(action) -> Step { obs, reward, terminated, truncated, info }`); [`RocketEnv`] implements
-//! it on a [`RocketWorld`](crate::world::RocketWorld); [`TimeLimit`] is the step-cap wrapper
-//! (truncation is not env code); [`BatchEnv`] steps many environments in parallel on its own
-//! rayon pool.
+//! [`Env`] is the core's generic interface ([`gnc::env`]: `reset(seed, options) -> (obs, info)`,
+//! `step(action) -> Step { obs, reward, terminated, truncated, info }`, action and observation
+//! spaces); [`RocketEnv`] implements it on a [`RocketWorld`](crate::world::RocketWorld);
+//! [`TimeLimit`] is the step-cap wrapper (truncation is not env code); [`BatchEnv`] steps many
+//! environments in parallel on its own rayon pool.
 //!
 //! # Actions
 //! `[main, side, nozzle]` as the original's: main ∈ [0, 1], side ∈ [−1, 1], nozzle in radians,
@@ -29,129 +29,10 @@ pub use config::{
 };
 pub use rocket::{EndReason, Info, RocketEnv, Touchdown};
 
+/// The core's environment interface, re-exported (it lives in [`gnc::env`]).
+pub use gnc::env::{BoxSpace, Env, FromSlice, Step, TimeLimit, check_determinism};
+
 use serde::{Deserialize, Serialize};
-
-/// One step's outcome (Gymnasium's 5-tuple as a struct).
-#[derive(Clone, Debug, PartialEq)]
-pub struct Step<O, I> {
-    /// Observation after the step.
-    pub obs: O,
-    /// Reward of the step.
-    pub reward: f64,
-    /// The task reached a terminal state.
-    pub terminated: bool,
-    /// The episode was cut off (time limit) without a terminal state.
-    pub truncated: bool,
-    /// Typed diagnostics.
-    pub info: I,
-}
-
-/// An environment with Gymnasium semantics.
-pub trait Env {
-    /// Observation type.
-    type Obs: Clone;
-    /// Action type.
-    type Act: ?Sized;
-    /// Typed diagnostics returned with each observation.
-    type Info: Clone;
-    /// Options of `reset`.
-    type Options;
-    /// Error of bad input (actions, options).
-    type Error: std::error::Error + Send + Sync + 'static;
-
-    /// Start an episode. `seed` re-seeds every random stream; `None` continues the streams.
-    ///
-    /// # Errors
-    /// Invalid options.
-    fn reset(
-        &mut self,
-        seed: Option<u64>,
-        options: Option<&Self::Options>,
-    ) -> Result<(Self::Obs, Self::Info), Self::Error>;
-
-    /// Advance one control step.
-    ///
-    /// # Errors
-    /// An invalid action (it never reaches the simulation).
-    fn step(&mut self, action: &Self::Act) -> Result<Step<Self::Obs, Self::Info>, Self::Error>;
-}
-
-/// Check determinism: two fresh environments reset with `seed` and fed `actions` give identical
-/// observations, rewards and flags (bit for bit). Returns the index of the first differing step.
-///
-/// # Errors
-/// Any error of the environment.
-pub fn check_determinism<E: Env>(
-    mut make: impl FnMut() -> E,
-    seed: u64,
-    options: Option<&E::Options>,
-    actions: &[&E::Act],
-) -> Result<Option<usize>, E::Error>
-where
-    E::Obs: PartialEq,
-{
-    let (mut a, mut b) = (make(), make());
-    let (oa, _) = a.reset(Some(seed), options)?;
-    let (ob, _) = b.reset(Some(seed), options)?;
-    if oa != ob {
-        return Ok(Some(0));
-    }
-    for (k, act) in actions.iter().enumerate() {
-        let sa = a.step(act)?;
-        let sb = b.step(act)?;
-        if sa.obs != sb.obs
-            || sa.reward.to_bits() != sb.reward.to_bits()
-            || sa.terminated != sb.terminated
-            || sa.truncated != sb.truncated
-        {
-            return Ok(Some(k + 1));
-        }
-        if sa.terminated || sa.truncated {
-            break;
-        }
-    }
-    Ok(None)
-}
-
-/// Wrapper that truncates episodes after `max_steps` steps.
-#[derive(Clone, Debug)]
-pub struct TimeLimit<E> {
-    /// The wrapped environment.
-    pub inner: E,
-    max_steps: u64,
-    steps: u64,
-}
-
-impl<E> TimeLimit<E> {
-    /// Wrap `inner` with a cap of `max_steps` steps per episode.
-    pub fn new(inner: E, max_steps: u64) -> Self {
-        Self { inner, max_steps, steps: 0 }
-    }
-}
-
-impl<E: Env> Env for TimeLimit<E> {
-    type Obs = E::Obs;
-    type Act = E::Act;
-    type Info = E::Info;
-    type Options = E::Options;
-    type Error = E::Error;
-    fn reset(
-        &mut self,
-        seed: Option<u64>,
-        options: Option<&Self::Options>,
-    ) -> Result<(Self::Obs, Self::Info), Self::Error> {
-        self.steps = 0;
-        self.inner.reset(seed, options)
-    }
-    fn step(&mut self, action: &Self::Act) -> Result<Step<Self::Obs, Self::Info>, Self::Error> {
-        let mut s = self.inner.step(action)?;
-        self.steps += 1;
-        if self.steps >= self.max_steps && !s.terminated {
-            s.truncated = true;
-        }
-        Ok(s)
-    }
-}
 
 /// Errors of the rocket environment.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]

@@ -1,7 +1,7 @@
 //! The rocket landing environment: reset protocols, actions, end rules, reward and diagnostics.
 
 use super::config::{BargeMotion, Disturbances, EnvConfig, InitialState, ResetOptions};
-use super::{Env, EnvError, Obs, ObservationMode, Step};
+use super::{BoxSpace, Env, EnvError, Obs, ObservationMode, Step};
 use crate::params::Preset;
 use crate::verdict::{
     RewardEnd, StrictInput, StrictVerdict, ThesisVerdict, final_state_cost, reward, shaping, strict_verdict,
@@ -556,5 +556,37 @@ impl Env for RocketEnv {
 
     fn step(&mut self, action: &[f64; 3]) -> Result<Step<Obs, Info>, EnvError> {
         self.step_with_force(action, [0.0, 0.0])
+    }
+
+    /// [main ∈ [0, 1], side ∈ [−1, 1], nozzle ∈ ±gimbal limit rad]: what `step` takes unclipped.
+    fn action_space(&self) -> BoxSpace {
+        let lim = self.cfg.vehicle.gimbal_limit_rad;
+        BoxSpace { low: vec![0.0, -1.0, -lim], high: vec![1.0, 1.0, lim] }
+    }
+
+    /// Full: [x, z, ẋ, ż, θ, θ̇] unbounded, the two contacts in [0, 1], fuel in [0, the tank],
+    /// mass ≥ 0; thesis: the normalised 8-vector, its two contacts in [0, 1].
+    fn observation_space(&self) -> BoxSpace {
+        let inf = f64::INFINITY;
+        match self.cfg.observation {
+            ObservationMode::Full => {
+                let mut b = BoxSpace::unbounded(10);
+                b.low[6..].copy_from_slice(&[0.0, 0.0, 0.0, 0.0]);
+                b.high[6..].copy_from_slice(&[1.0, 1.0, self.template.initial_fuel_kg(), inf]);
+                b
+            }
+            ObservationMode::Thesis => {
+                let mut b = BoxSpace::unbounded(8);
+                b.low[6..].copy_from_slice(&[0.0, 0.0]);
+                b.high[6..].copy_from_slice(&[1.0, 1.0]);
+                b
+            }
+        }
+    }
+}
+
+impl AsRef<[f64]> for Obs {
+    fn as_ref(&self) -> &[f64] {
+        self.as_slice()
     }
 }

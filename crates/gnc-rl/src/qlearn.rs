@@ -1,0 +1,351 @@
+//! Q-learning with linear function approximation (the thesis's Main Algorithm 3).
+//!
+//! Q(s, a) = wᵀφ(s, a) over a [`FeatureMap`] and a finite [`ActionSet`]. Each step takes the
+//! greedy action argmax_a Q(s, a) or, with probability ε, a uniformly random one; after the step
+//! the off-policy TD(0) update
+//!
+//! δ = r + γ·max_a' Q(s', a') − Q(s, a),  w ← w + α·δ·φ(s, a)
+//!
+//! with no bootstrap from a terminal state (a truncated episode — a time limit — still
+//! bootstraps: the state was not terminal). ε decays by a factor per episode down to a floor.
+//!
+//! Exploration draws come from a stream derived from the seed and the episode number, so a run
+//! resumed from a saved file continues exactly as the uninterrupted one would.
+//!
+//! Differences from the thesis code, on purpose: its random action never picks the last action
+//! of the set (`randint(0, n − 1)` excludes n − 1), and it bootstraps from terminal states; both
+//! are fixed here. Its defaults are kept: α = 0.001, γ = 0.9, ε = 0.1 decaying ×0.999 per
+//! episode, weights drawn uniformly in ±10.
+
+use crate::RlError;
+use crate::features::{ActionSet, FeatureMap};
+use gnc::config::{InvalidField, check};
+use gnc::env::{Env, FromSlice};
+use rand::Rng as _;
+use serde::{Deserialize, Serialize};
+
+/// Learning settings.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct QSettings {
+    /// Learning rate α (> 0; default 0.001, the thesis's).
+    pub alpha: f64,
+    /// Discount γ ∈ [0, 1] (default 0.9).
+    pub gamma: f64,
+    /// Initial exploration probability ε ∈ [0, 1] (default 0.1).
+    pub epsilon: f64,
+    /// Factor on ε after each episode, in (0, 1] (default 0.999).
+    pub epsilon_decay: f64,
+    /// Floor of ε (default 0).
+    pub epsilon_min: f64,
+    /// Initial weights uniform in ±this (≥ 0; default 10, the thesis's optimistic start).
+    pub init_weight_bound: f64,
+    /// Clip |δ| to this (> 0; default none). Large features make plain TD(0) with linear
+    /// approximation diverge; a clip bounds each update.
+    pub td_clip: Option<f64>,
+    /// Seed of the initial weights and of the exploration.
+    pub seed: u64,
+}
+
+impl Default for QSettings {
+    fn default() -> Self {
+        Self {
+            alpha: 0.001,
+            gamma: 0.9,
+            epsilon: 0.1,
+            epsilon_decay: 0.999,
+            epsilon_min: 0.0,
+            init_weight_bound: 10.0,
+            td_clip: None,
+            seed: 0,
+        }
+    }
+}
+
+impl QSettings {
+    /// Check the fields.
+    ///
+    /// # Errors
+    /// The first field out of its range.
+    pub fn validate(&self) -> Result<(), InvalidField> {
+        check(self.alpha.is_finite() && self.alpha > 0.0, "alpha", self.alpha, "a number > 0")?;
+        let unit = |v: f64| (0.0..=1.0).contains(&v);
+        check(unit(self.gamma), "gamma", self.gamma, "a number in [0, 1]")?;
+        check(unit(self.epsilon), "epsilon", self.epsilon, "a number in [0, 1]")?;
+        let d = self.epsilon_decay;
+        check(d > 0.0 && d <= 1.0, "epsilon_decay", d, "a number in (0, 1]")?;
+        check(unit(self.epsilon_min), "epsilon_min", self.epsilon_min, "a number in [0, 1]")?;
+        let b = self.init_weight_bound;
+        check(b.is_finite() && b >= 0.0, "init_weight_bound", b, "a number >= 0")?;
+        let c = self.td_clip.unwrap_or(1.0);
+        check(c.is_finite() && c > 0.0, "td_clip", c, "a number > 0")
+    }
+}
+
+/// What one episode did.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeStats {
+    /// Sum of rewards.
+    pub episode_return: f64,
+    /// Steps.
+    pub steps: u64,
+    /// Ended in a terminal state (not cut off).
+    pub terminated: bool,
+    /// ε used in the episode.
+    pub epsilon: f64,
+}
+
+/// A linear-FA Q-learner (module docs).
+pub struct QLearner<F> {
+    features: F,
+    actions: ActionSet,
+    settings: QSettings,
+    w: Vec<f64>,
+    epsilon: f64,
+    episodes: u64,
+    // Scratch: φ(s, a) for every action of the current state, and of the action taken (no
+    // allocation per step).
+    phi: Vec<f64>,
+    phi_sa: Vec<f64>,
+}
+
+impl<F: FeatureMap> QLearner<F> {
+    /// A learner with fresh weights.
+    ///
+    /// # Errors
+    /// Invalid settings or a feature map of dimension 0.
+    pub fn new(features: F, actions: ActionSet, settings: QSettings) -> Result<Self, InvalidField> {
+        settings.validate()?;
+        let d = features.dim();
+        check(d > 0, "features", d, "at least one feature")?;
+        let mut rng = gnc::rng::stream(settings.seed, "qlearn-init");
+        let b = settings.init_weight_bound;
+        let w = (0..d).map(|_| if b > 0.0 { rng.random_range(-b..=b) } else { 0.0 }).collect();
+        let phi = vec![0.0; d * actions.len()];
+        Ok(Self {
+            epsilon: settings.epsilon,
+            features,
+            actions,
+            settings,
+            w,
+            episodes: 0,
+            phi,
+            phi_sa: vec![0.0; d],
+        })
+    }
+
+    /// The weights w.
+    pub fn weights(&self) -> &[f64] {
+        &self.w
+    }
+
+    /// The action set.
+    pub fn actions(&self) -> &ActionSet {
+        &self.actions
+    }
+
+    /// Episodes trained so far.
+    pub fn episodes(&self) -> u64 {
+        self.episodes
+    }
+
+    /// The current ε.
+    pub fn epsilon(&self) -> f64 {
+        self.epsilon
+    }
+
+    /// Fill the scratch with φ(obs, a) for every action; return the Q values' argmax and max.
+    fn evaluate_all(&mut self, obs: &[f64]) -> (usize, f64) {
+        let d = self.w.len();
+        let (mut best, mut qmax) = (0, f64::NEG_INFINITY);
+        for (i, a) in self.actions.iter().enumerate() {
+            let phi = &mut self.phi[i * d..(i + 1) * d];
+            self.features.features(obs, i, a, phi);
+            let q: f64 = phi.iter().zip(&self.w).map(|(p, w)| p * w).sum();
+            if q > qmax {
+                (best, qmax) = (i, q);
+            }
+        }
+        (best, qmax)
+    }
+
+    /// Q(obs, a) for every action.
+    pub fn q_values(&mut self, obs: &[f64]) -> Vec<f64> {
+        self.evaluate_all(obs);
+        let d = self.w.len();
+        (0..self.actions.len())
+            .map(|i| self.phi[i * d..(i + 1) * d].iter().zip(&self.w).map(|(p, w)| p * w).sum())
+            .collect()
+    }
+
+    /// The greedy action's index for `obs`.
+    pub fn greedy(&mut self, obs: &[f64]) -> usize {
+        self.evaluate_all(obs).0
+    }
+
+    /// Train one episode on `env` (reset with `seed` and `options`): ε-greedy actions, a TD(0)
+    /// update after every step, then ε decays.
+    ///
+    /// # Errors
+    /// The environment's errors, or weights that became non-finite (the update diverged: lower
+    /// α or set `td_clip`).
+    pub fn train_episode<E>(
+        &mut self,
+        env: &mut E,
+        seed: Option<u64>,
+        options: Option<&E::Options>,
+    ) -> Result<EpisodeStats, RlError>
+    where
+        E: Env,
+        E::Obs: AsRef<[f64]>,
+        E::Act: FromSlice + Sized,
+    {
+        let env_err = |e: E::Error| RlError::Env(Box::new(e));
+        let mut rng = gnc::rng::stream(self.settings.seed ^ self.episodes.rotate_left(32), "qlearn-explore");
+        let (obs, _) = env.reset(seed, options).map_err(env_err)?;
+        let mut obs = obs.as_ref().to_vec();
+        let d = self.w.len();
+        let mut stats =
+            EpisodeStats { episode_return: 0.0, steps: 0, terminated: false, epsilon: self.epsilon };
+        let mut greedy = self.evaluate_all(&obs).0;
+        loop {
+            let i = if rng.random::<f64>() < self.epsilon {
+                rng.random_range(0..self.actions.len())
+            } else {
+                greedy
+            };
+            self.phi_sa.copy_from_slice(&self.phi[i * d..(i + 1) * d]);
+            let q_sa: f64 = self.phi_sa.iter().zip(&self.w).map(|(p, w)| p * w).sum();
+            let st = env.step(&E::Act::from_slice(self.actions.get(i))).map_err(env_err)?;
+            stats.episode_return += st.reward;
+            stats.steps += 1;
+            obs.clear();
+            obs.extend_from_slice(st.obs.as_ref());
+            let (next_greedy, q_next) = self.evaluate_all(&obs);
+            let target = st.reward + if st.terminated { 0.0 } else { self.settings.gamma * q_next };
+            let clip = self.settings.td_clip.unwrap_or(f64::INFINITY);
+            let delta = (target - q_sa).clamp(-clip, clip);
+            let step = self.settings.alpha * delta;
+            for (w, p) in self.w.iter_mut().zip(&self.phi_sa) {
+                *w += step * p;
+            }
+            if !step.is_finite() || self.w.iter().any(|w| !w.is_finite()) {
+                return Err(InvalidField::new(
+                    "weights",
+                    format!("non-finite at episode {} step {}", self.episodes, stats.steps),
+                    "finite weights (lower alpha or set td_clip)",
+                )
+                .into());
+            }
+            if st.terminated || st.truncated {
+                stats.terminated = st.terminated;
+                break;
+            }
+            // The weights changed: the greedy choice for the new state uses them.
+            greedy = if step == 0.0 { next_greedy } else { self.evaluate_all(&obs).0 };
+        }
+        self.episodes += 1;
+        self.epsilon = (self.epsilon * self.settings.epsilon_decay).max(self.settings.epsilon_min);
+        Ok(stats)
+    }
+
+    /// Run one greedy episode without learning.
+    ///
+    /// # Errors
+    /// The environment's errors.
+    pub fn run_greedy<E>(
+        &mut self,
+        env: &mut E,
+        seed: Option<u64>,
+        options: Option<&E::Options>,
+    ) -> Result<(EpisodeStats, E::Info), RlError>
+    where
+        E: Env,
+        E::Obs: AsRef<[f64]>,
+        E::Act: FromSlice + Sized,
+    {
+        let env_err = |e: E::Error| RlError::Env(Box::new(e));
+        let (obs, _) = env.reset(seed, options).map_err(env_err)?;
+        let mut obs = obs.as_ref().to_vec();
+        let mut stats = EpisodeStats { episode_return: 0.0, steps: 0, terminated: false, epsilon: 0.0 };
+        loop {
+            let i = self.greedy(&obs);
+            let st = env.step(&E::Act::from_slice(self.actions.get(i))).map_err(env_err)?;
+            stats.episode_return += st.reward;
+            stats.steps += 1;
+            obs.clear();
+            obs.extend_from_slice(st.obs.as_ref());
+            if st.terminated || st.truncated {
+                stats.terminated = st.terminated;
+                return Ok((stats, st.info));
+            }
+        }
+    }
+
+    /// Write the learner to `path` as JSON, atomically (a temporary file renamed over it).
+    ///
+    /// # Errors
+    /// The file cannot be written.
+    pub fn save(&self, path: &std::path::Path) -> Result<(), RlError> {
+        let file = SavedQ {
+            format: FORMAT.into(),
+            feature_map: self.features.name(),
+            actions: self.actions.clone(),
+            settings: self.settings.clone(),
+            weights: self.w.clone(),
+            epsilon: self.epsilon,
+            episodes: self.episodes,
+        };
+        let io = |source| RlError::Io { path: path.display().to_string(), source };
+        let text = serde_json::to_string(&file).map_err(|e| io(e.into()))?;
+        let tmp = path.with_extension("json.tmp");
+        std::fs::write(&tmp, text).map_err(io)?;
+        std::fs::rename(&tmp, path).map_err(io)
+    }
+
+    /// Read a learner saved by [`QLearner::save`] with the same feature map.
+    ///
+    /// # Errors
+    /// The file cannot be read, is malformed, or was written with another feature map.
+    pub fn load(features: F, path: &std::path::Path) -> Result<Self, RlError> {
+        let p = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|source| RlError::Io { path: p.clone(), source })?;
+        let f: SavedQ = serde_json::from_str(&text)
+            .map_err(|e| RlError::Format { path: p.clone(), msg: e.to_string() })?;
+        let bad = |msg: String| RlError::Format { path: p.clone(), msg };
+        if f.format != FORMAT {
+            return Err(bad(format!("format {:?}, expected {FORMAT:?}", f.format)));
+        }
+        if f.feature_map != features.name() || f.weights.len() != features.dim() {
+            return Err(bad(format!(
+                "written for feature map {:?} with {} weights, not {:?} with {}",
+                f.feature_map,
+                f.weights.len(),
+                features.name(),
+                features.dim()
+            )));
+        }
+        f.settings.validate().map_err(|e| bad(e.to_string()))?;
+        if f.weights.iter().any(|w| !w.is_finite()) {
+            return Err(bad("non-finite weight".into()));
+        }
+        let mut q = Self::new(features, f.actions, f.settings).map_err(|e| bad(e.to_string()))?;
+        q.w = f.weights;
+        q.epsilon = f.epsilon;
+        q.episodes = f.episodes;
+        Ok(q)
+    }
+}
+
+const FORMAT: &str = "gnc-rl/linear-q/1";
+
+#[derive(Serialize, Deserialize)]
+struct SavedQ {
+    format: String,
+    feature_map: String,
+    actions: ActionSet,
+    settings: QSettings,
+    weights: Vec<f64>,
+    epsilon: f64,
+    episodes: u64,
+}

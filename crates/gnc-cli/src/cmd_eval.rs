@@ -1,4 +1,4 @@
-//! `gnc eval --controller pid|thesis-pid|lqr|mpc [--cases thesis|dispersed:N[:SEED]]
+//! `gnc eval --controller pid|thesis-pid|lqr|mpc|qlearn [--policy PATH] [--cases thesis|dispersed:N[:SEED]]
 //! [--preset thesis|physical] [--deck committed|wide] [--out DIR] [--json]`: run a landing
 //! controller on the cases in parallel, print a table per case and a summary (or one JSON
 //! object), and write a replay per case (`DIR/case-NN.json` and `.html`).
@@ -12,9 +12,13 @@ use std::path::PathBuf;
 /// Arguments of `gnc eval`.
 #[derive(Clone, Debug, PartialEq, Eq, clap::Args)]
 pub struct EvalArgs {
-    /// The controller: pid (designed by root locus), thesis-pid (the thesis's gains), lqr, mpc.
+    /// The controller: pid (designed by root locus), thesis-pid (the thesis's gains), lqr, mpc,
+    /// or a learned policy: qlearn (with --policy).
     #[arg(long, default_value = "mpc")]
     pub controller: String,
+    /// The learned policy: a file, or the folder `gnc train` wrote (`DIR/qlearn.json`).
+    #[arg(long)]
+    pub policy: Option<PathBuf>,
     /// The cases: `thesis` (the 24) or `dispersed:N[:SEED]` (N drawn over the thesis envelope).
     #[arg(long, default_value = "thesis")]
     pub cases: String,
@@ -49,9 +53,20 @@ fn parse(a: &EvalArgs) -> Result<EvalOptions, String> {
             toml::from_str(&text).map_err(|e| format!("{name}: {e}"))?
         }
     };
+    let (controller, external) = match a.controller.as_str() {
+        "qlearn" => {
+            let p = a.policy.as_ref().ok_or("--controller qlearn needs --policy PATH (see gnc train)")?;
+            (ControllerKind::Mpc, Some(crate::learned::qlearn_controller(p)?))
+        }
+        name => {
+            let kind = ControllerKind::parse(name).map_err(|err| format!("{}, qlearn", e(err)))?;
+            (kind, None)
+        }
+    };
     Ok(EvalOptions {
         designs,
-        controller: ControllerKind::parse(&a.controller).map_err(e)?,
+        controller,
+        external,
         preset: Preset::parse(&a.preset).map_err(e)?,
         cases: CaseSet::parse(&a.cases).map_err(e)?,
         deck: Deck::parse(&a.deck).map_err(e)?,
@@ -125,7 +140,7 @@ pub fn run(a: &EvalArgs) -> i32 {
     };
     let n = opts.cases.cases().len();
     if !a.json {
-        eprintln!("evaluating {} on {n} cases …", opts.controller.name());
+        eprintln!("evaluating {} on {n} cases …", opts.controller_name());
     }
     let (report, replays) = match evaluate(&opts) {
         Ok(r) => r,
@@ -135,7 +150,7 @@ pub fn run(a: &EvalArgs) -> i32 {
         }
     };
     if opts.record {
-        let dir = a.out.join(format!("eval-{}-{}", opts.controller.name(), opts.preset.name()));
+        let dir = a.out.join(format!("eval-{}-{}", opts.controller_name(), opts.preset.name()));
         let mut files = OutputSet::new();
         for (c, ep) in report.cases.iter().zip(&replays) {
             files.add(format!("case-{:02}.json", c.case), ep.to_json());

@@ -9,7 +9,9 @@ mod cmd_merge;
 mod cmd_montecarlo;
 mod cmd_replay;
 mod cmd_solve;
+mod cmd_train;
 mod cmd_validate;
+mod learned;
 mod scenario;
 
 use clap::{Parser, Subcommand};
@@ -62,6 +64,8 @@ enum Command {
     /// Evaluate a landing controller on the rocket cases (both verdicts, touchdown speeds, fuel,
     /// cost, control time), with a replay per case.
     Eval(cmd_eval::EvalArgs),
+    /// Train a learned landing policy (qlearn), with checkpoints and --resume.
+    Train(cmd_train::TrainArgs),
     /// Re-simulate a recorded trajectory and compare (e.g. the original thesis simulator's).
     #[command(subcommand)]
     Validate(cmd_validate::ValidateWhat),
@@ -109,6 +113,7 @@ fn main() -> ExitCode {
         Command::Replay(args) => code(cmd_replay::run(&args)),
         Command::Validate(what) => code(cmd_validate::run(&what)),
         Command::Eval(args) => code(cmd_eval::run(&args)),
+        Command::Train(args) => code(cmd_train::run(&args)),
         Command::Scenarios => {
             for (f, text) in scenario::BUILTIN {
                 match scenario::parse(f, text) {

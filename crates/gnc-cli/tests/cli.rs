@@ -230,3 +230,31 @@ fn eval_prints_the_documented_json_writes_replays_and_refuses_bad_arguments() {
         assert!(String::from_utf8_lossy(&o.stderr).contains(needle), "{args:?}");
     }
 }
+
+#[test]
+fn train_qlearn_resumes_exactly_and_eval_reads_the_policy() {
+    let d = scratch("train");
+    let ok = |o: &Output| assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // 40 episodes straight, and 20 + a resumed 20: the same file, byte for byte.
+    ok(&gnc(&["train", "qlearn", "--episodes", "40", "--seed", "5", "--out", "a"], &d));
+    ok(&gnc(&["train", "qlearn", "--episodes", "20", "--seed", "5", "--out", "b"], &d));
+    ok(&gnc(&["train", "qlearn", "--episodes", "40", "--seed", "5", "--out", "b", "--resume"], &d));
+    let (a, b) = (std::fs::read(d.join("a/qlearn.json")).unwrap(), std::fs::read(d.join("b/qlearn.json")).unwrap());
+    assert!(a == b, "resumed policy differs from the straight run");
+    let o = gnc(&["eval", "--controller", "qlearn", "--policy", "a", "--cases", "dispersed:2:1", "--json", "--no-replays"], &d);
+    ok(&o);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("one JSON object");
+    assert_eq!(v["controller"], "qlearn");
+    assert_eq!(v["cases"].as_array().unwrap().len(), 2);
+    for (args, needle) in [
+        (&["eval", "--controller", "qlearn"][..], "--policy"),
+        (&["eval", "--controller", "qlearn", "--policy", "missing"][..], "missing"),
+        (&["train", "ddpg", "--episodes", "1"][..], "ddpg"),
+        (&["train", "qlearn"][..], "--episodes"),
+    ] {
+        let o = gnc(args, &d);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+    }
+}

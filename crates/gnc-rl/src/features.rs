@@ -113,6 +113,7 @@ impl FeatureMap for StateActionOneHot {
 }
 
 /// Features from a function `f(obs, action, out)` of a fixed dimension.
+#[derive(Clone)]
 pub struct FnFeatures<F> {
     dim: usize,
     name: String,

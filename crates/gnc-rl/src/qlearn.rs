@@ -96,6 +96,7 @@ pub struct EpisodeStats {
 }
 
 /// A linear-FA Q-learner (module docs).
+#[derive(Clone)]
 pub struct QLearner<F> {
     features: F,
     actions: ActionSet,
@@ -184,7 +185,7 @@ impl<F: FeatureMap> QLearner<F> {
     }
 
     /// Train one episode on `env` (reset with `seed` and `options`): ε-greedy actions, a TD(0)
-    /// update after every step, then ε decays.
+    /// update after every step, then ε decays. Returns the episode's figures and the last info.
     ///
     /// # Errors
     /// The environment's errors, or weights that became non-finite (the update diverged: lower
@@ -194,7 +195,7 @@ impl<F: FeatureMap> QLearner<F> {
         env: &mut E,
         seed: Option<u64>,
         options: Option<&E::Options>,
-    ) -> Result<EpisodeStats, RlError>
+    ) -> Result<(EpisodeStats, E::Info), RlError>
     where
         E: Env,
         E::Obs: AsRef<[f64]>,
@@ -239,14 +240,13 @@ impl<F: FeatureMap> QLearner<F> {
             }
             if st.terminated || st.truncated {
                 stats.terminated = st.terminated;
-                break;
+                self.episodes += 1;
+                self.epsilon = (self.epsilon * self.settings.epsilon_decay).max(self.settings.epsilon_min);
+                return Ok((stats, st.info));
             }
             // The weights changed: the greedy choice for the new state uses them.
             greedy = if step == 0.0 { next_greedy } else { self.evaluate_all(&obs).0 };
         }
-        self.episodes += 1;
-        self.epsilon = (self.epsilon * self.settings.epsilon_decay).max(self.settings.epsilon_min);
-        Ok(stats)
     }
 
     /// Run one greedy episode without learning.

@@ -83,7 +83,7 @@ fn one_td_update_by_hand() {
     }
     let s = QSettings { alpha: 0.1, epsilon: 0.0, init_weight_bound: 0.0, ..QSettings::default() };
     let mut q = QLearner::new(StateActionOneHot::new(1, 2), actions(), s).unwrap();
-    let st = q.train_episode(&mut OneStep, None, None).unwrap();
+    let (st, ()) = q.train_episode(&mut OneStep, None, None).unwrap();
     assert_eq!((st.steps, st.terminated, st.episode_return), (1, true, -1.0));
     // All Q are 0, so the greedy pick is action 0: its block (x = 0.5, bias 1) moved by −0.1.
     assert_eq!(q.weights(), &[-0.05, -0.1, 0.0, 0.0]);

@@ -173,31 +173,39 @@ pub fn dispersed_cases(seed: u64, n: usize, d: &Dispersion) -> Vec<BenchmarkCase
 /// the second step and one sideways pulse of up to ±2000 N for one step at a time in
 /// [0.5, 3] s. Case k is numbered k + 1 and depends only on (seed, k).
 pub fn envelope_cases(seed: u64, n: usize) -> Vec<BenchmarkCase> {
-    (0..n)
-        .map(|k| {
-            let mut rng = gnc::rng::stream(seed, &format!("rocket.envelope.{k}"));
-            let mut u = |a: f64, b: f64| rng.random_range(a..=b);
-            let d12 = 12f64.to_radians();
-            let s = [u(0.25, 0.75), u(0.8, 1.0), u(-4.0, 4.0), u(-20.0, -12.0), u(-d12, d12), u(-0.2, 0.2)];
-            let side = u(-20.0, 20.0);
-            let (pulse_t, pulse_f) = (u(0.5, 3.0), u(-2000.0, 2000.0));
-            BenchmarkCase {
-                id: k as u32 + 1,
-                initial: InitialState::from_fractions(s),
-                disturbances: Disturbances {
-                    constant_force_n: [side, 0.0],
-                    constant_force_from_s: 1.0 / 60.0,
-                    // On the 60 Hz step grid, as the thesis's pulse.
-                    pulses: vec![ForcePulse {
-                        time_s: (pulse_t * 60.0).round() / 60.0,
-                        force_n: [pulse_f, 0.0],
-                        steps: 1,
-                    }],
-                    ..Disturbances::default()
-                },
-            }
-        })
-        .collect()
+    (0..n).map(|k| envelope_case("rocket.envelope", seed, k)).collect()
+}
+
+/// Training start `k` of a learning run with `seed`: drawn over the same envelope as
+/// [`envelope_cases`] but from the stream "rocket.training.k", so no training start is an
+/// evaluation case of any seed.
+pub fn training_case(seed: u64, k: u64) -> BenchmarkCase {
+    envelope_case("rocket.training", seed, k as usize)
+}
+
+/// Case `k` of the envelope drawn from the stream "`stream`.k" of `seed`.
+fn envelope_case(stream: &str, seed: u64, k: usize) -> BenchmarkCase {
+    let mut rng = gnc::rng::stream(seed, &format!("{stream}.{k}"));
+    let mut u = |a: f64, b: f64| rng.random_range(a..=b);
+    let d12 = 12f64.to_radians();
+    let s = [u(0.25, 0.75), u(0.8, 1.0), u(-4.0, 4.0), u(-20.0, -12.0), u(-d12, d12), u(-0.2, 0.2)];
+    let side = u(-20.0, 20.0);
+    let (pulse_t, pulse_f) = (u(0.5, 3.0), u(-2000.0, 2000.0));
+    BenchmarkCase {
+        id: k as u32 + 1,
+        initial: InitialState::from_fractions(s),
+        disturbances: Disturbances {
+            constant_force_n: [side, 0.0],
+            constant_force_from_s: 1.0 / 60.0,
+            // On the 60 Hz step grid, as the thesis's pulse.
+            pulses: vec![ForcePulse {
+                time_s: (pulse_t * 60.0).round() / 60.0,
+                force_n: [pulse_f, 0.0],
+                steps: 1,
+            }],
+            ..Disturbances::default()
+        },
+    }
 }
 
 #[cfg(test)]

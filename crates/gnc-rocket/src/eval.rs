@@ -15,7 +15,7 @@
 //! ```
 
 use crate::cases::{BenchmarkCase, MAX_STEPS, benchmark_cases, envelope_cases};
-use crate::controllers::{ControlInput, ControllerError, ControllerKind, Designs};
+use crate::controllers::{ControlInput, ControllerError, ControllerKind, Designs, LandingController};
 use crate::env::{Env, EnvConfig, EnvError, RocketEnv, TimeLimit};
 use crate::params::Preset;
 use crate::replay::Episode;
@@ -133,6 +133,43 @@ pub struct EvalOptions {
     pub threads: usize,
     /// The controllers' designs (default: their defaults).
     pub designs: Designs,
+    /// A controller built outside this crate (a learned policy); when set it is evaluated
+    /// instead of `controller`.
+    pub external: Option<ExternalController>,
+}
+
+/// The factory of an [`ExternalController`]: one controller per case, for environments of the
+/// given configuration.
+pub type ControllerFactory =
+    dyn Fn(&EnvConfig) -> Result<Box<dyn LandingController>, ControllerError> + Send + Sync;
+
+/// A controller this crate does not know (a learned policy from `gnc-rl`, wired in by the
+/// CLI): its name in the reports and a factory.
+#[derive(Clone)]
+pub struct ExternalController {
+    /// Name in the reports (e.g. `qlearn`).
+    pub name: String,
+    /// Builds one controller per case.
+    pub build: std::sync::Arc<ControllerFactory>,
+}
+
+impl std::fmt::Debug for ExternalController {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "ExternalController({})", self.name)
+    }
+}
+
+impl PartialEq for ExternalController {
+    fn eq(&self, other: &Self) -> bool {
+        self.name == other.name && std::sync::Arc::ptr_eq(&self.build, &other.build)
+    }
+}
+
+impl EvalOptions {
+    /// The name of the controller evaluated.
+    pub fn controller_name(&self) -> &str {
+        self.external.as_ref().map_or(self.controller.name(), |e| e.name.as_str())
+    }
 }
 
 impl Default for EvalOptions {
@@ -146,6 +183,7 @@ impl Default for EvalOptions {
             record: false,
             threads: 0,
             designs: Designs::default(),
+            external: None,
         }
     }
 }
@@ -260,7 +298,10 @@ pub fn run_case(
     case: &BenchmarkCase,
 ) -> Result<(CaseResult, Vec<f64>, Option<Episode>), EvalError> {
     let env_err = |source| EvalError::Env { case: case.id, source };
-    let mut ctl = opts.controller.build_with(cfg, &opts.designs)?;
+    let mut ctl = match &opts.external {
+        Some(e) => (e.build)(cfg)?,
+        None => opts.controller.build_with(cfg, &opts.designs)?,
+    };
     let mut env = TimeLimit::new(RocketEnv::new(cfg.clone()).map_err(env_err)?, opts.max_steps);
     let (_, mut info) = env.reset(Some(u64::from(case.id)), Some(&case.reset_options())).map_err(env_err)?;
     ctl.reset(&ControlInput::new(env.inner.world(), &info));
@@ -349,7 +390,7 @@ pub fn evaluate(opts: &EvalOptions) -> Result<(EvalReport, Vec<Episode>), EvalEr
     };
     Ok((
         EvalReport {
-            controller: opts.controller.name().into(),
+            controller: opts.controller_name().into(),
             preset: opts.preset.name().into(),
             case_set: opts.cases.name(),
             deck: opts.deck,

@@ -51,6 +51,7 @@ pub mod cases;
 pub mod controllers;
 pub mod env;
 pub mod eval;
+pub mod learning;
 pub mod model;
 pub mod params;
 pub mod replay;

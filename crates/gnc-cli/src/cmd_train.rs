@@ -1,0 +1,146 @@
+//! `gnc train qlearn [--episodes N] [--minutes M] [--seed S] [--out DIR] [--resume]
+//! [--preset thesis|physical] [--fine] [--config FILE.toml]`: train a landing policy on starts
+//! drawn over the thesis envelope (`gnc_rocket::cases::training_case`, never an evaluation
+//! case), with a progress bar (mean return and landed fraction of the last 100 episodes), a
+//! checkpoint every `--checkpoint-every` episodes written atomically, and `--resume` that
+//! continues bit for bit where the checkpoint left off. `gnc eval --controller qlearn --policy
+//! DIR` evaluates the result.
+//!
+//! With `--episodes` a run is reproducible from its seed; `--minutes` stops on the clock (the
+//! episode count then depends on the machine).
+
+use crate::learned::{rocket_actions, rocket_features};
+use gnc_rl::qlearn::{QLearner, QSettings};
+use gnc_rocket::cases::{MAX_STEPS, training_case};
+use gnc_rocket::env::{EnvConfig, ObservationMode, RocketEnv, TimeLimit};
+use gnc_rocket::params::Preset;
+use gnc_rocket::verdict::ThesisVerdict;
+use std::collections::VecDeque;
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Arguments of `gnc train`.
+#[derive(Clone, Debug, PartialEq, clap::Args)]
+pub struct TrainArgs {
+    /// The learner: qlearn (linear function approximation, the thesis's features).
+    pub algo: String,
+    /// Episodes to train (in total, counting a resumed checkpoint's).
+    #[arg(long)]
+    pub episodes: Option<u64>,
+    /// Wall-time budget of this invocation, minutes.
+    #[arg(long)]
+    pub minutes: Option<f64>,
+    /// Seed of the weights, the exploration and the training starts.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Folder of the policy (`DIR/qlearn.json`) and the training summary.
+    #[arg(long, default_value = "gnc-out/train-qlearn")]
+    pub out: PathBuf,
+    /// Continue from the checkpoint in --out.
+    #[arg(long)]
+    pub resume: bool,
+    /// Behaviour preset of the world: thesis or physical.
+    #[arg(long, default_value = "thesis")]
+    pub preset: String,
+    /// The thesis's fine action set (120 actions) instead of the coarse one (30).
+    #[arg(long)]
+    pub fine: bool,
+    /// Learning settings: a TOML file of `gnc_rl::qlearn::QSettings` fields (the seed comes
+    /// from --seed).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Checkpoint every this many episodes.
+    #[arg(long, default_value_t = 200)]
+    pub checkpoint_every: u64,
+}
+
+fn settings(a: &TrainArgs) -> Result<QSettings, String> {
+    let mut s = match &a.config {
+        None => QSettings::default(),
+        Some(p) => {
+            let text = std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
+            toml::from_str(&text).map_err(|e| format!("{}: {e}", p.display()))?
+        }
+    };
+    s.seed = a.seed;
+    s.validate().map_err(|e| format!("--config: {e}"))?;
+    Ok(s)
+}
+
+/// Run `gnc train`: the exit code (0 trained; 1 training or writing failed; 2 bad arguments).
+pub fn run(a: &TrainArgs) -> i32 {
+    match train(a) {
+        Ok(()) => 0,
+        Err((code, msg)) => {
+            eprintln!("error: {msg}");
+            code
+        }
+    }
+}
+
+fn train(a: &TrainArgs) -> Result<(), (i32, String)> {
+    let bad = |m: String| (2, m);
+    if a.algo != "qlearn" {
+        return Err(bad(format!(
+            "train: unknown learner {:?} (accepted: qlearn; ddpg and td3 are not built yet)",
+            a.algo
+        )));
+    }
+    if a.episodes.is_none() && a.minutes.is_none() {
+        return Err(bad("train: give --episodes N or --minutes M".into()));
+    }
+    if let Some(m) = a.minutes.filter(|m| !(m.is_finite() && *m > 0.0)) {
+        return Err(bad(format!("--minutes: {m} is not a number > 0")));
+    }
+    let preset = Preset::parse(&a.preset).map_err(|e| bad(format!("--{e}")))?;
+    let cfg = EnvConfig { preset, observation: ObservationMode::Thesis, ..EnvConfig::default() };
+    let file = a.out.join("qlearn.json");
+    let mut q = if a.resume {
+        QLearner::load(rocket_features(&cfg.vehicle), &file).map_err(|e| (1, e.to_string()))?
+    } else {
+        QLearner::new(rocket_features(&cfg.vehicle), rocket_actions(a.fine), settings(a).map_err(bad)?)
+            .map_err(|e| bad(e.to_string()))?
+    };
+    std::fs::create_dir_all(&a.out).map_err(|e| (1, format!("{}: {e}", a.out.display())))?;
+    let mut env = TimeLimit::new(RocketEnv::new(cfg).map_err(|e| bad(e.to_string()))?, MAX_STEPS);
+    let target = a.episodes.unwrap_or(u64::MAX);
+    let bar = indicatif::ProgressBar::new(a.episodes.map_or(0, |n| n.saturating_sub(q.episodes())));
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} episodes  {msg}")
+            .expect("valid template"),
+    );
+    let (t0, mut recent) = (Instant::now(), VecDeque::<(f64, bool)>::with_capacity(100));
+    let out_of_time = || a.minutes.is_some_and(|m| t0.elapsed().as_secs_f64() >= 60.0 * m);
+    while q.episodes() < target && !out_of_time() {
+        let k = q.episodes();
+        let case = training_case(a.seed, k);
+        let (st, info) = q
+            .train_episode(&mut env, Some(a.seed.wrapping_add(k)), Some(&case.reset_options()))
+            .map_err(|e| (1, format!("episode {k}: {e}")))?;
+        if recent.len() == 100 {
+            recent.pop_front();
+        }
+        recent.push_back((st.episode_return, info.thesis_verdict == ThesisVerdict::Landed));
+        let n = recent.len() as f64;
+        bar.set_message(format!(
+            "return {:.1}, landed {:.0} % (last {n}), ε {:.3}",
+            recent.iter().map(|r| r.0).sum::<f64>() / n,
+            100.0 * recent.iter().filter(|r| r.1).count() as f64 / n,
+            q.epsilon()
+        ));
+        bar.inc(1);
+        if q.episodes() % a.checkpoint_every.max(1) == 0 {
+            q.save(&file).map_err(|e| (1, e.to_string()))?;
+        }
+    }
+    bar.finish();
+    q.save(&file).map_err(|e| (1, e.to_string()))?;
+    eprintln!(
+        "{} episodes in {:.1} s; policy in {} (gnc eval --controller qlearn --policy {})",
+        q.episodes(),
+        t0.elapsed().as_secs_f64(),
+        file.display(),
+        a.out.display()
+    );
+    Ok(())
+}

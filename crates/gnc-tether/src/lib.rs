@@ -9,6 +9,8 @@
 //!   (tension, reel-rate or reel-acceleration input) and its time-domain form.
 //! - [`multibody`]: the lumped-mass elastic tether, the truth plant (adaptive Dormand–Prince,
 //!   slack events, bead insertion and removal).
+//! - [`convergence`]: the sweep over axial stiffness and segment length showing the multibody
+//!   tether converge to the rigid model.
 //! - [`sensors`]: deployer tension vector, reel rate, GPS with Gauss–Markov errors, as sensor
 //!   blocks of `gnc::sim::harness`.
 //! - [`estimation`]: measurement and process models for the filters of `gnc::estimate`.
@@ -25,6 +27,7 @@
 
 pub mod bench;
 pub mod bench_ocp;
+pub mod convergence;
 pub mod estimation;
 pub mod harness;
 pub mod multibody;

@@ -1,7 +1,7 @@
 //! Convergence of the multibody tether to the rigid model: one orbit of reel-rate retrieval
 //! (10 km → 7.5 km at Λ' = −0.02, 0.05 rad out-of-plane swing) run with the multibody model on
 //! a ladder of axial stiffnesses (×10) and segment lengths (×½), each compared against the
-//! rigid model (θ, φ, Λ and the block-mean deployer tension; see `gnc_tether::convergence`).
+//! rigid model (θ, φ, Λ and the low-pass-filtered deployer tension; see `gnc_tether::convergence`).
 //!
 //! ```text
 //! cargo run --release -p gnc-tether --example multibody_convergence -- [CSV] [--quick]
@@ -30,8 +30,8 @@ use gnc_tether::convergence::{
 use gnc_tether::params::TetherParams;
 use std::io::Write;
 
-/// The radius scale of the sweep's orbit (l/R ≈ 1.5e-6).
-const RADIUS_SCALE: f64 = 1000.0;
+/// The radius scale of the sweep's orbit (l/R ≈ 1.5e-7).
+const RADIUS_SCALE: f64 = 10000.0;
 
 struct Case {
     stiffness: f64,
@@ -120,7 +120,7 @@ fn write_csv(path: &str, cases: &[Case]) -> std::io::Result<()> {
     let mut f = std::io::BufWriter::new(std::fs::File::create(path)?);
     writeln!(
         f,
-        "stiffness_nd,ea_n_at_400km,strain0,segment_length_m,beads_start,beads_end,dtheta_rad,dphi_rad,dlambda,dtension_rel_block,dtension_rel_raw,evaluations,seconds"
+        "stiffness_nd,ea_n_at_400km,strain0,segment_length_m,beads_start,beads_end,dtheta_rad,dphi_rad,dlambda,dtension_rel_filtered,dtension_rel_raw,evaluations,seconds"
     )?;
     for c in cases {
         writeln!(
@@ -148,7 +148,7 @@ fn write_csv(path: &str, cases: &[Case]) -> std::io::Result<()> {
 /// default radius; the rigid model's O(l/R) error falls with the radius, the rest does not.
 fn print_floor() -> Result<(), Box<dyn std::error::Error>> {
     println!("\nthird-order gravity floor (EA/Tsc = 4e4, ℓ = 2000 m): differences vs R/R_400km");
-    for q in [1.0, 10.0, 100.0, 1000.0] {
+    for q in [1.0, 10.0, 100.0, 1000.0, 10000.0] {
         let m = Manoeuvre::retrieval(1.0, q);
         let c = run(&m, &rigid_track(&m)?, 4e4, 2000.0)?;
         let l_over_r = m.init.length / m.params.semi_major_axis_m();

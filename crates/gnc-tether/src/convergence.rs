@@ -8,19 +8,22 @@
 //! length Λ = |r_sub − r_mother| / L_ref against the rigid model's θ, φ, Λ (same parameters,
 //! same reel rate, same initial libration); and the deployer tension. The multibody tension
 //! carries the axial (spring–mass) oscillation of the elastic tether, which the rigid model
-//! does not have, so tensions are compared as **block means**: the trapezoidal mean of each
-//! tension over consecutive windows of [`Manoeuvre::tension_window_s`], sampled at
-//! [`Manoeuvre::sample_dt_s`] (several samples per axial period, so the mean is not aliased).
-//! A window of W seconds leaves at most A·P_ax/(π W) of an oscillation of amplitude A and
-//! period P_ax. The raw (unfiltered) tension difference is reported too.
+//! does not have, so tensions are compared **low-pass filtered**: both tension histories,
+//! sampled at [`Manoeuvre::sample_dt_s`] (several samples per axial period, so nothing aliases),
+//! go through the same triangular filter (a moving mean over [`Manoeuvre::tension_window_s`],
+//! twice), which leaves at most (P_ax/(π W))² of an oscillation of period P_ax, and the
+//! filtered values are compared sample by sample. The raw tension difference is reported too.
 //!
-//! # Expected rates (derived in the example `multibody_convergence` and the test)
+//! # Expected rates (derived in `tests/multibody_convergence.rs`)
 //!
 //! - Elastic: the static strain T/EA stretches the chord, ΔΛ ≈ (T/EA)Λ, and with it the
 //!   tension (T ∝ l) and the libration (through the stretch rate in Λ'/Λ): first order in 1/EA.
 //! - Discretisation: each bead carries the material of the segment on its subsatellite side and
 //!   segment 0's material is lumped into the mother (a left-endpoint rule), so the tether's first
-//!   mass moment is short by ≈ ρ l ℓ/2: first order in ℓ (1/N), scaled by m_t/m2.
+//!   mass moment is short by ≈ ρ l ℓ/2: the tension is first order in ℓ (≈ ρℓ/(2 m2)). The
+//!   librations see the mass distribution only through κ = l İ/(2 I l̇) (the gravity-gradient
+//!   torque of a straight line of masses is ∝ I, so I cancels), where the first-order errors of
+//!   the moment and of the mother's extra mass cancel: second order in ℓ.
 
 use crate::multibody::{InitialState, Multibody, MultibodyError, MultibodySettings, ReelCommand};
 use crate::params::TetherParams;
@@ -140,16 +143,31 @@ impl Track {
         self.tension.push(tension);
     }
 
-    /// Trapezoidal means of the tension over consecutive windows of `w` samples (N).
-    pub fn tension_block_means(&self, w: usize) -> Vec<f64> {
-        let n = self.tension.len() - 1;
-        (0..n / w)
-            .map(|b| {
-                let s = &self.tension[b * w..=(b + 1) * w];
-                (s.iter().sum::<f64>() - 0.5 * (s[0] + s[w])) / w as f64
-            })
-            .collect()
+    /// The tension through a triangular low-pass filter (N): a centred moving mean over `w`
+    /// samples applied twice, so a kernel 2w samples wide; the first and last w − 1 samples,
+    /// where the kernel would leave the track, are dropped. An oscillation of period P_ax
+    /// passes with at most (P_ax/(π W))² of its amplitude (W = w samples), against P_ax/(π W)
+    /// for one moving mean.
+    pub fn tension_filtered(&self, w: usize) -> Vec<f64> {
+        moving_mean(&moving_mean(&self.tension, w), w)
     }
+}
+
+/// Means of each run of `w` consecutive values (length n − w + 1; empty when n < w).
+fn moving_mean(x: &[f64], w: usize) -> Vec<f64> {
+    let w = w.max(1);
+    if x.len() < w {
+        return Vec::new();
+    }
+    let mut sum: f64 = x[..w].iter().sum();
+    let mut out = Vec::with_capacity(x.len() - w + 1);
+    out.push(sum / w as f64);
+    for i in w..x.len() {
+        // Running sum: adding and dropping one sample keeps the cost O(n).
+        sum += x[i] - x[i - w];
+        out.push(sum / w as f64);
+    }
+    out
 }
 
 /// The rigid model's track: [`RigidTetherReelRate`] at the manoeuvre's Λ' (rtol 1e-11), its
@@ -222,7 +240,8 @@ pub struct Differences {
     pub phi: f64,
     /// max |ΔΛ|.
     pub lambda: f64,
-    /// max over tension windows of |ΔT̄| / T̄_ref (block means, `b` the reference).
+    /// max over samples of |ΔT̄| / T̄_ref, T̄ the filtered tension ([`Track::tension_filtered`]
+    /// over [`Manoeuvre::tension_window_s`]; `b` the reference).
     pub tension_rel: f64,
     /// max over samples of |ΔT| / T_ref, unfiltered (includes the axial oscillation).
     pub tension_raw_rel: f64,
@@ -237,7 +256,7 @@ pub fn differences(m: &Manoeuvre, a: &Track, b: &Track) -> Differences {
         theta: maxdiff(&a.theta, &b.theta),
         phi: maxdiff(&a.phi, &b.phi),
         lambda: maxdiff(&a.lambda, &b.lambda),
-        tension_rel: rel(&a.tension_block_means(w), &b.tension_block_means(w)),
+        tension_rel: rel(&a.tension_filtered(w), &b.tension_filtered(w)),
         tension_raw_rel: rel(&a.tension, &b.tension),
     }
 }

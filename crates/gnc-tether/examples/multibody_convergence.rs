@@ -190,6 +190,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let by_ell: Vec<&Case> = cases.iter().filter(|c| c.stiffness == stiffest).collect();
     let h: Vec<f64> = by_ell.iter().map(|c| c.ell).collect();
     print_orders(&m, &format!("in ℓ at EA/Tsc = {stiffest:.0e}"), &by_ell, &h, ["2", "2", "— (≲1e-7)", "1"]);
+    println!(
+        "\n(\"vs rigid\" includes the other parameter's error, which no rung of this ladder removes —\n \
+         e.g. T̄ in 1/EA is lumping-bound at ℓ = {finest} m; \"consecutive rungs\" cancels it.)"
+    );
     print_floor()?;
     write_csv(path, &cases)?;
     println!("\nwrote {path}");

@@ -290,3 +290,42 @@ pub fn stretch_prediction(rigid: &Track, ea_n: f64) -> f64 {
 pub fn lumping_tension_prediction(params: &TetherParams, segment_length_m: f64) -> f64 {
     params.tether_density_kg_per_m * segment_length_m / (2.0 * params.sub_mass_kg)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn observed_order_of_a_power_law_is_its_exponent() {
+        let h = [4.0, 2.0, 1.0, 0.5];
+        let e: Vec<f64> = h.iter().map(|x: &f64| 3.0 * x.powf(1.7)).collect();
+        assert!((observed_order(&h, &e) - 1.7).abs() < 1e-12);
+        assert!(observed_order(&h[..1], &e[..1]).is_nan());
+        assert!(observed_order(&h, &[1.0, 0.0, 1.0, 1.0]).is_nan());
+    }
+
+    /// The filter keeps a linear trend (shifted by its half-width) and passes at most
+    /// (P/(πW))² of an oscillation of period P: the bound the tension comparison relies on.
+    #[test]
+    fn triangular_filter_keeps_trends_and_suppresses_oscillations_as_claimed() {
+        let (dt, w) = (0.5, 200usize);
+        for period in [10.0, 37.0, 60.0] {
+            let x: Vec<f64> = (0..5000)
+                .map(|k| {
+                    let t = k as f64 * dt;
+                    2.0 + 1e-3 * t + (2.0 * std::f64::consts::PI * t / period).sin()
+                })
+                .collect();
+            let track = Track { tension: x.clone(), ..Default::default() };
+            let y = track.tension_filtered(w);
+            assert_eq!(y.len(), x.len() - 2 * (w - 1));
+            let bound = (period / (std::f64::consts::PI * w as f64 * dt)).powi(2);
+            let worst = y
+                .iter()
+                .enumerate()
+                .map(|(j, v)| (v - (2.0 + 1e-3 * (j + w - 1) as f64 * dt)).abs())
+                .fold(0.0, f64::max);
+            assert!(worst <= bound, "period {period}: residual {worst:.3e} above {bound:.3e}");
+        }
+    }
+}

@@ -1,8 +1,9 @@
 //! `gnc train qlearn [--episodes N] [--minutes M] [--seed S] [--out DIR] [--resume]
-//! [--preset thesis|physical] [--fine] [--config FILE.toml]`: train a landing policy on starts
+//! [--preset thesis|physical] [--fine] [--features thesis|quadratic] [--config FILE.toml]`: train a landing policy on starts
 //! drawn over the thesis envelope (`gnc_rocket::cases::training_case`, never an evaluation
 //! case), with a progress bar (mean return and landed fraction of the last 100 episodes), a
-//! checkpoint every `--checkpoint-every` episodes written atomically, and `--resume` that
+//! checkpoint every `--checkpoint-every` episodes written atomically (and a line of those figures
+//! appended to `DIR/progress.csv`), and `--resume` that
 //! continues bit for bit where the checkpoint left off. `gnc eval --controller qlearn --policy
 //! DIR` evaluates the result.
 //!
@@ -45,6 +46,9 @@ pub struct TrainArgs {
     /// The thesis's fine action set (120 actions) instead of the coarse one (30).
     #[arg(long)]
     pub fine: bool,
+    /// Feature map: thesis (its 20 hand-made features) or quadratic ([1, s] ⊗ [1, a, a²]).
+    #[arg(long, default_value = "thesis")]
+    pub features: String,
     /// Learning settings: a TOML file of `gnc_rl::qlearn::QSettings` fields (the seed comes
     /// from --seed).
     #[arg(long)]
@@ -96,10 +100,11 @@ fn train(a: &TrainArgs) -> Result<(), (i32, String)> {
     let cfg = EnvConfig { preset, observation: ObservationMode::Thesis, ..EnvConfig::default() };
     let file = a.out.join("qlearn.json");
     let mut q = if a.resume {
-        QLearner::load(rocket_features(&cfg.vehicle), &file).map_err(|e| (1, e.to_string()))?
+        let f = rocket_features(&a.features, &cfg.vehicle).map_err(bad)?;
+        QLearner::load(f, &file).map_err(|e| (1, e.to_string()))?
     } else {
-        QLearner::new(rocket_features(&cfg.vehicle), rocket_actions(a.fine), settings(a).map_err(bad)?)
-            .map_err(|e| bad(e.to_string()))?
+        let f = rocket_features(&a.features, &cfg.vehicle).map_err(bad)?;
+        QLearner::new(f, rocket_actions(a.fine), settings(a).map_err(bad)?).map_err(|e| bad(e.to_string()))?
     };
     std::fs::create_dir_all(&a.out).map_err(|e| (1, format!("{}: {e}", a.out.display())))?;
     let mut env = TimeLimit::new(RocketEnv::new(cfg).map_err(|e| bad(e.to_string()))?, MAX_STEPS);
@@ -131,6 +136,15 @@ fn train(a: &TrainArgs) -> Result<(), (i32, String)> {
         bar.inc(1);
         if q.episodes() % a.checkpoint_every.max(1) == 0 {
             q.save(&file).map_err(|e| (1, e.to_string()))?;
+            // One progress line per checkpoint (the bar is hidden when stderr is not a terminal).
+            let line = format!(
+                "{},{:.3},{:.3},{:.5}\n",
+                q.episodes(),
+                recent.iter().map(|r| r.0).sum::<f64>() / n,
+                recent.iter().filter(|r| r.1).count() as f64 / n,
+                q.epsilon()
+            );
+            append(&a.out.join("progress.csv"), &line).map_err(|e| (1, e))?;
         }
     }
     bar.finish();
@@ -143,4 +157,18 @@ fn train(a: &TrainArgs) -> Result<(), (i32, String)> {
         a.out.display()
     );
     Ok(())
+}
+
+/// Append `line` to `path`, with the header `episodes,mean_return_100,landed_100,epsilon` first
+/// if the file is new.
+fn append(path: &std::path::Path, line: &str) -> Result<(), String> {
+    use std::io::Write;
+    let new = !path.exists();
+    let mut f = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(path)
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    let head = if new { "episodes,mean_return_100,landed_100,epsilon\n" } else { "" };
+    f.write_all(format!("{head}{line}").as_bytes()).map_err(|e| format!("{}: {e}", path.display()))
 }

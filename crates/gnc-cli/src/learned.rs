@@ -2,7 +2,7 @@
 //! `gnc-rocket` (which knows no learner): the rocket's Q-learning features as a `gnc-rl` feature
 //! map, and a saved policy as an external controller for `gnc eval`.
 
-use gnc_rl::features::{ActionSet, FeatureMap};
+use gnc_rl::features::{ActionSet, FeatureMap, QuadraticActionFeatures};
 use gnc_rl::qlearn::QLearner;
 use gnc_rocket::eval::ExternalController;
 use gnc_rocket::learning::{FnController, THESIS_Q_FEATURES, ThesisQFeatures, thesis_action_levels};
@@ -10,26 +10,48 @@ use gnc_rocket::params::VehicleParams;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-/// The rocket's Q-learning features (the thesis's, [`ThesisQFeatures`]) as a `gnc-rl` feature
-/// map.
+/// The rocket's Q-learning feature maps as `gnc-rl` feature maps: the thesis's
+/// ([`ThesisQFeatures`]) or products of the thesis observation with a quadratic action basis
+/// ([`QuadraticActionFeatures`]).
 #[derive(Clone, Debug, PartialEq)]
-pub struct RocketFeatures(ThesisQFeatures);
+pub enum RocketFeatures {
+    /// The thesis's 20 hand-made features.
+    Thesis(ThesisQFeatures),
+    /// [1, s] ⊗ [1, a, a²] over the 8 observation values and the 3 action components.
+    Quadratic(QuadraticActionFeatures),
+}
 
 impl FeatureMap for RocketFeatures {
     fn dim(&self) -> usize {
-        THESIS_Q_FEATURES
+        match self {
+            Self::Thesis(_) => THESIS_Q_FEATURES,
+            Self::Quadratic(q) => q.dim(),
+        }
     }
-    fn features(&self, obs: &[f64], _index: usize, a: &[f64], out: &mut [f64]) {
-        self.0.write(obs, a, out);
+    fn features(&self, obs: &[f64], index: usize, a: &[f64], out: &mut [f64]) {
+        match self {
+            Self::Thesis(f) => f.write(obs, a, out),
+            Self::Quadratic(q) => q.features(obs, index, a, out),
+        }
     }
     fn name(&self) -> String {
-        format!("rocket-thesis-q:{THESIS_Q_FEATURES}")
+        match self {
+            Self::Thesis(_) => format!("rocket-thesis-q:{THESIS_Q_FEATURES}"),
+            Self::Quadratic(q) => q.name(),
+        }
     }
 }
 
-/// The thesis's Q-learning features of the vehicle `vp`.
-pub fn rocket_features(vp: &VehicleParams) -> RocketFeatures {
-    RocketFeatures(ThesisQFeatures::new(vp))
+/// The feature map `name` (`thesis` or `quadratic`) for the vehicle `vp`.
+///
+/// # Errors
+/// Any other name.
+pub fn rocket_features(name: &str, vp: &VehicleParams) -> Result<RocketFeatures, String> {
+    match name {
+        "thesis" => Ok(RocketFeatures::Thesis(ThesisQFeatures::new(vp))),
+        "quadratic" => Ok(RocketFeatures::Quadratic(QuadraticActionFeatures::new(8, 3))),
+        _ => Err(format!("--features: {name:?} is not one of thesis, quadratic")),
+    }
 }
 
 /// The thesis's coarse or fine action set.
@@ -48,7 +70,12 @@ pub fn policy_file(path: &Path, algo: &str) -> PathBuf {
 /// The file cannot be read or was not written for the rocket's features.
 pub fn qlearn_controller(path: &Path) -> Result<ExternalController, String> {
     let file = policy_file(path, "qlearn");
-    let q = QLearner::load(rocket_features(&VehicleParams::default()), &file).map_err(|e| e.to_string())?;
+    let vp = VehicleParams::default();
+    // The file names its feature map; the first map that fits is the one it was trained with.
+    let (thesis, quadratic) = (rocket_features("thesis", &vp)?, rocket_features("quadratic", &vp)?);
+    let q = QLearner::load(thesis, &file)
+        .or_else(|_| QLearner::load(quadratic, &file))
+        .map_err(|e| e.to_string())?;
     let q = Arc::new(q);
     Ok(ExternalController {
         name: "qlearn".into(),

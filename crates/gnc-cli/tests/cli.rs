@@ -239,9 +239,23 @@ fn train_qlearn_resumes_exactly_and_eval_reads_the_policy() {
     ok(&gnc(&["train", "qlearn", "--episodes", "40", "--seed", "5", "--out", "a"], &d));
     ok(&gnc(&["train", "qlearn", "--episodes", "20", "--seed", "5", "--out", "b"], &d));
     ok(&gnc(&["train", "qlearn", "--episodes", "40", "--seed", "5", "--out", "b", "--resume"], &d));
-    let (a, b) = (std::fs::read(d.join("a/qlearn.json")).unwrap(), std::fs::read(d.join("b/qlearn.json")).unwrap());
+    let (a, b) =
+        (std::fs::read(d.join("a/qlearn.json")).unwrap(), std::fs::read(d.join("b/qlearn.json")).unwrap());
     assert!(a == b, "resumed policy differs from the straight run");
-    let o = gnc(&["eval", "--controller", "qlearn", "--policy", "a", "--cases", "dispersed:2:1", "--json", "--no-replays"], &d);
+    let o = gnc(
+        &[
+            "eval",
+            "--controller",
+            "qlearn",
+            "--policy",
+            "a",
+            "--cases",
+            "dispersed:2:1",
+            "--json",
+            "--no-replays",
+        ],
+        &d,
+    );
     ok(&o);
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("one JSON object");
     assert_eq!(v["controller"], "qlearn");

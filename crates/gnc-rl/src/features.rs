@@ -112,6 +112,55 @@ impl FeatureMap for StateActionOneHot {
     }
 }
 
+/// The products of a state basis [1, s₁ … sₙ] and an action basis [1, a₁ … a_m, a₁² … a_m²],
+/// followed by the action-independent |s_i| and s_i²: dim = (n + 1)(2m + 1) + 2n. Q(s, a) =
+/// Σ_j (c_j + w_jᵀ s) b_j(a) + v(s) is then quadratic in each action component with
+/// coefficients affine in the state, so its maximiser over a fine enough grid is an affine state
+/// feedback clipped to the bounds — the structure of an LQR law, learned; the |s|, s² terms let
+/// the state-value part (costs in norms and absolute values) be fitted without bending the
+/// action terms.
+#[derive(Clone, Debug, PartialEq)]
+pub struct QuadraticActionFeatures {
+    n_obs: usize,
+    n_act: usize,
+}
+
+impl QuadraticActionFeatures {
+    /// For `n_obs` observation values and `n_act` action components.
+    pub fn new(n_obs: usize, n_act: usize) -> Self {
+        Self { n_obs, n_act }
+    }
+}
+
+impl FeatureMap for QuadraticActionFeatures {
+    fn dim(&self) -> usize {
+        (self.n_obs + 1) * (2 * self.n_act + 1) + 2 * self.n_obs
+    }
+    fn features(&self, obs: &[f64], _index: usize, a: &[f64], out: &mut [f64]) {
+        let nb = 2 * self.n_act + 1;
+        let basis = |j: usize| match j {
+            0 => 1.0,
+            j if j <= self.n_act => a[j - 1],
+            j => a[j - 1 - self.n_act] * a[j - 1 - self.n_act],
+        };
+        for j in 0..nb {
+            let b = basis(j);
+            out[j] = b;
+            for (i, s) in obs[..self.n_obs].iter().enumerate() {
+                out[(i + 1) * nb + j] = s * b;
+            }
+        }
+        let v = (self.n_obs + 1) * nb;
+        for (i, s) in obs[..self.n_obs].iter().enumerate() {
+            out[v + i] = s.abs();
+            out[v + self.n_obs + i] = s * s;
+        }
+    }
+    fn name(&self) -> String {
+        format!("quadratic-action-v:{}x{}", self.n_obs, self.n_act)
+    }
+}
+
 /// Features from a function `f(obs, action, out)` of a fixed dimension.
 #[derive(Clone)]
 pub struct FnFeatures<F> {
@@ -152,6 +201,14 @@ mod tests {
         assert!(ActionSet::grid(&[vec![]]).is_err());
         assert!(ActionSet::new(vec![vec![0.0], vec![0.0, 1.0]]).is_err());
         assert!(ActionSet::new(vec![vec![f64::NAN]]).is_err());
+    }
+
+    #[test]
+    fn quadratic_action_products() {
+        let m = QuadraticActionFeatures::new(1, 2);
+        let mut out = vec![0.0; m.dim()];
+        m.features(&[3.0], 0, &[0.5, -2.0], &mut out);
+        assert_eq!(out, vec![1.0, 0.5, -2.0, 0.25, 4.0, 3.0, 1.5, -6.0, 0.75, 12.0, 3.0, 9.0]);
     }
 
     #[test]

@@ -20,7 +20,7 @@
 use crate::RlError;
 use crate::features::{ActionSet, FeatureMap};
 use gnc::config::{InvalidField, check};
-use gnc::env::{Env, FromSlice};
+use gnc::env::{FromSlice, SliceEnv};
 use rand::Rng as _;
 use serde::{Deserialize, Serialize};
 
@@ -197,9 +197,7 @@ impl<F: FeatureMap> QLearner<F> {
         options: Option<&E::Options>,
     ) -> Result<(EpisodeStats, E::Info), RlError>
     where
-        E: Env,
-        E::Obs: AsRef<[f64]>,
-        E::Act: FromSlice + Sized,
+        E: SliceEnv,
     {
         let env_err = |e: E::Error| RlError::Env(Box::new(e));
         let mut rng = gnc::rng::stream(self.settings.seed ^ self.episodes.rotate_left(32), "qlearn-explore");
@@ -217,11 +215,7 @@ impl<F: FeatureMap> QLearner<F> {
             };
             self.phi_sa.copy_from_slice(&self.phi[i * d..(i + 1) * d]);
             let q_sa: f64 = self.phi_sa.iter().zip(&self.w).map(|(p, w)| p * w).sum();
-            let st = env.step(&E::Act::from_slice(self.actions.get(i))).map_err(env_err)?;
-            stats.episode_return += st.reward;
-            stats.steps += 1;
-            obs.clear();
-            obs.extend_from_slice(st.obs.as_ref());
+            let st = self.take_step(env, i, &mut obs, &mut stats)?;
             let (next_greedy, q_next) = self.evaluate_all(&obs);
             let target = st.reward + if st.terminated { 0.0 } else { self.settings.gamma * q_next };
             let clip = self.settings.td_clip.unwrap_or(f64::INFINITY);
@@ -249,6 +243,25 @@ impl<F: FeatureMap> QLearner<F> {
         }
     }
 
+    /// Step `env` with action `i`; add to the episode's figures; the new observation into `obs`.
+    fn take_step<E>(
+        &self,
+        env: &mut E,
+        i: usize,
+        obs: &mut Vec<f64>,
+        stats: &mut EpisodeStats,
+    ) -> Result<gnc::env::Step<E::Obs, E::Info>, RlError>
+    where
+        E: SliceEnv,
+    {
+        let st = env.step(&E::Act::from_slice(self.actions.get(i))).map_err(|e| RlError::Env(Box::new(e)))?;
+        stats.episode_return += st.reward;
+        stats.steps += 1;
+        obs.clear();
+        obs.extend_from_slice(st.obs.as_ref());
+        Ok(st)
+    }
+
     /// Run one greedy episode without learning.
     ///
     /// # Errors
@@ -260,9 +273,7 @@ impl<F: FeatureMap> QLearner<F> {
         options: Option<&E::Options>,
     ) -> Result<(EpisodeStats, E::Info), RlError>
     where
-        E: Env,
-        E::Obs: AsRef<[f64]>,
-        E::Act: FromSlice + Sized,
+        E: SliceEnv,
     {
         let env_err = |e: E::Error| RlError::Env(Box::new(e));
         let (obs, _) = env.reset(seed, options).map_err(env_err)?;
@@ -270,11 +281,7 @@ impl<F: FeatureMap> QLearner<F> {
         let mut stats = EpisodeStats { episode_return: 0.0, steps: 0, terminated: false, epsilon: 0.0 };
         loop {
             let i = self.greedy(&obs);
-            let st = env.step(&E::Act::from_slice(self.actions.get(i))).map_err(env_err)?;
-            stats.episode_return += st.reward;
-            stats.steps += 1;
-            obs.clear();
-            obs.extend_from_slice(st.obs.as_ref());
+            let st = self.take_step(env, i, &mut obs, &mut stats)?;
             if st.terminated || st.truncated {
                 stats.terminated = st.terminated;
                 return Ok((stats, st.info));

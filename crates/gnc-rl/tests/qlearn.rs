@@ -36,6 +36,40 @@ impl Env for Corridor {
     }
 }
 
+/// Reset gives `start`; every step gives `next` with reward `reward`, terminated or not.
+struct Scripted {
+    start: f64,
+    next: f64,
+    reward: f64,
+    terminated: bool,
+}
+
+impl Env for Scripted {
+    type Obs = [f64; 1];
+    type Act = [f64; 1];
+    type Info = ();
+    type Options = ();
+    type Error = std::convert::Infallible;
+    fn reset(&mut self, _: Option<u64>, _: Option<&()>) -> Result<([f64; 1], ()), Self::Error> {
+        Ok(([self.start], ()))
+    }
+    fn step(&mut self, _: &[f64; 1]) -> Result<Step<[f64; 1], ()>, Self::Error> {
+        Ok(Step {
+            obs: [self.next],
+            reward: self.reward,
+            terminated: self.terminated,
+            truncated: false,
+            info: (),
+        })
+    }
+    fn action_space(&self) -> BoxSpace {
+        BoxSpace::unbounded(1)
+    }
+    fn observation_space(&self) -> BoxSpace {
+        BoxSpace::unbounded(1)
+    }
+}
+
 fn actions() -> ActionSet {
     ActionSet::grid(&[vec![-1.0, 1.0]]).unwrap()
 }
@@ -61,29 +95,10 @@ fn settings(seed: u64) -> QSettings {
 fn one_td_update_by_hand() {
     // One cell from the goal: a single step +1 terminates with r = −1. From w = 0:
     // δ = r − Q(s, a) = −1 (no bootstrap from the terminal state), w ← α δ φ(s, a).
-    struct OneStep;
-    impl Env for OneStep {
-        type Obs = [f64; 1];
-        type Act = [f64; 1];
-        type Info = ();
-        type Options = ();
-        type Error = std::convert::Infallible;
-        fn reset(&mut self, _: Option<u64>, _: Option<&()>) -> Result<([f64; 1], ()), Self::Error> {
-            Ok(([0.5], ()))
-        }
-        fn step(&mut self, _: &[f64; 1]) -> Result<Step<[f64; 1], ()>, Self::Error> {
-            Ok(Step { obs: [1.0], reward: -1.0, terminated: true, truncated: false, info: () })
-        }
-        fn action_space(&self) -> BoxSpace {
-            BoxSpace::unbounded(1)
-        }
-        fn observation_space(&self) -> BoxSpace {
-            BoxSpace::unbounded(1)
-        }
-    }
+    let mut one_step = Scripted { start: 0.5, next: 1.0, reward: -1.0, terminated: true };
     let s = QSettings { alpha: 0.1, epsilon: 0.0, init_weight_bound: 0.0, ..QSettings::default() };
     let mut q = QLearner::new(StateActionOneHot::new(1, 2), actions(), s).unwrap();
-    let (st, ()) = q.train_episode(&mut OneStep, None, None).unwrap();
+    let (st, ()) = q.train_episode(&mut one_step, None, None).unwrap();
     assert_eq!((st.steps, st.terminated, st.episode_return), (1, true, -1.0));
     // All Q are 0, so the greedy pick is action 0: its block (x = 0.5, bias 1) moved by −0.1.
     assert_eq!(q.weights(), &[-0.05, -0.1, 0.0, 0.0]);
@@ -146,31 +161,11 @@ fn divergence_is_an_error_not_nan_weights() {
     // The textbook divergence of off-policy TD with linear features: a state with φ = 1 leads,
     // reward 0, to one with φ = 2, and the episode is cut there (truncated: it bootstraps). With
     // γ = 1 each update is w ← w + α(2w − w) = 2w (α = 1): w doubles until it overflows.
-    struct Grow;
-    impl Env for Grow {
-        type Obs = [f64; 1];
-        type Act = [f64; 1];
-        type Info = ();
-        type Options = ();
-        type Error = std::convert::Infallible;
-        fn reset(&mut self, _: Option<u64>, _: Option<&()>) -> Result<([f64; 1], ()), Self::Error> {
-            Ok(([1.0], ()))
-        }
-        fn step(&mut self, _: &[f64; 1]) -> Result<Step<[f64; 1], ()>, Self::Error> {
-            Ok(Step { obs: [2.0], reward: 0.0, terminated: false, truncated: false, info: () })
-        }
-        fn action_space(&self) -> BoxSpace {
-            BoxSpace::unbounded(1)
-        }
-        fn observation_space(&self) -> BoxSpace {
-            BoxSpace::unbounded(1)
-        }
-    }
     let phi = FnFeatures::new("obs", 1, |o: &[f64], _: &[f64], out: &mut [f64]| out[0] = o[0]);
     let s =
         QSettings { alpha: 1.0, epsilon: 0.0, init_weight_bound: 1.0, gamma: 1.0, ..QSettings::default() };
     let mut q = QLearner::new(phi, actions(), s).unwrap();
-    let mut e = TimeLimit::new(Grow, 1);
+    let mut e = TimeLimit::new(Scripted { start: 1.0, next: 2.0, reward: 0.0, terminated: false }, 1);
     let n = (0..2000).position(|_| q.train_episode(&mut e, None, None).is_err()).expect("diverges");
     // |w₀| ≤ 1 doubles per episode: overflow after about 1024 episodes.
     assert!(n > 900 && n < 1100, "diverged after {n} episodes");

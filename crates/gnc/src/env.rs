@@ -189,6 +189,12 @@ pub trait Env {
     fn observation_space(&self) -> BoxSpace;
 }
 
+/// An environment a generic agent can drive: observations read as `&[f64]`, actions built
+/// from `&[f64]` (every `Env` with such types is one).
+pub trait SliceEnv: Env<Obs: AsRef<[f64]>, Act: FromSlice + Sized> {}
+
+impl<E: Env<Obs: AsRef<[f64]>, Act: FromSlice + Sized>> SliceEnv for E {}
+
 /// Check determinism: two fresh environments reset with `seed` and fed `actions` give identical
 /// observations, rewards and flags (bit for bit). Returns the index of the first differing step
 /// (0 for the reset), `None` if all agree.

@@ -30,7 +30,7 @@ pub use config::{
 pub use rocket::{EndReason, Info, RocketEnv, Touchdown};
 
 /// The core's environment interface, re-exported (it lives in [`gnc::env`]).
-pub use gnc::env::{BoxSpace, Env, FromSlice, Step, TimeLimit, check_determinism};
+pub use gnc::env::{BoxSpace, Env, FromSlice, SliceEnv, Step, TimeLimit, check_determinism};
 
 use serde::{Deserialize, Serialize};
 

@@ -53,32 +53,38 @@ pub(crate) fn gemm_sub(dst: &mut DMatrix<f64>, a: &DMatrix<f64>, b: &DMatrix<f64
 
 /// In-place Cholesky A = L Lᵀ of a symmetric matrix (lower triangle read, L written there, the
 /// strict upper triangle zeroed). Returns the ratio min L_ii / max L_ii, or `None` when A is
-/// not numerically positive definite.
+/// not numerically positive definite (the matrix is then partly overwritten).
+///
+/// Left-looking by columns: column j of L is A's column j minus L_jk times column k of L for
+/// k = 0, 1, …, j−1 in turn — each entry's sum in the same order as the dot-product form
+/// A_ij − Σ_k L_ik L_jk, so the same rounding, but as axpys on contiguous columns (independent
+/// chains the compiler vectorises instead of one latency-bound chain per entry).
 pub(crate) fn cholesky_lower(a: &mut DMatrix<f64>) -> Option<f64> {
     let n = a.nrows();
     let (mut dmin, mut dmax) = (f64::INFINITY, 0.0f64);
+    let s = a.as_mut_slice();
     for j in 0..n {
-        let mut d = a[(j, j)];
+        let (done, rest) = s.split_at_mut(j * n);
+        let (upper, col) = rest[..n].split_at_mut(j);
         for k in 0..j {
-            d -= a[(j, k)] * a[(j, k)];
+            let lk = &done[k * n + j..(k + 1) * n];
+            let ljk = lk[0];
+            for (c, &l) in col.iter_mut().zip(lk) {
+                *c -= l * ljk;
+            }
         }
+        let d = col[0];
         if !(d > 0.0) {
             return None;
         }
         let d = d.sqrt();
-        a[(j, j)] = d;
+        col[0] = d;
         dmin = dmin.min(d);
         dmax = dmax.max(d);
-        for i in j + 1..n {
-            let mut s = a[(i, j)];
-            for k in 0..j {
-                s -= a[(i, k)] * a[(j, k)];
-            }
-            a[(i, j)] = s / d;
+        for c in &mut col[1..] {
+            *c /= d;
         }
-        for i in 0..j {
-            a[(i, j)] = 0.0;
-        }
+        upper.fill(0.0);
     }
     Some(if n == 0 { 1.0 } else { dmin / dmax })
 }
@@ -100,6 +106,37 @@ mod tests {
     fn random(n: usize, m: usize, seed: u64) -> DMatrix<f64> {
         let mut r = rand_chacha::ChaCha12Rng::seed_from_u64(seed);
         DMatrix::from_fn(n, m, |_, _| r.random_range(-1.0..1.0))
+    }
+
+    /// The dot-product form of the Cholesky factorisation, entry by entry.
+    fn cholesky_reference(a: &DMatrix<f64>) -> DMatrix<f64> {
+        let n = a.nrows();
+        let mut l = DMatrix::zeros(n, n);
+        for j in 0..n {
+            let mut d = a[(j, j)];
+            for k in 0..j {
+                d -= l[(j, k)] * l[(j, k)];
+            }
+            let d = d.sqrt();
+            l[(j, j)] = d;
+            for i in j + 1..n {
+                let mut s = a[(i, j)];
+                for k in 0..j {
+                    s -= l[(i, k)] * l[(j, k)];
+                }
+                l[(i, j)] = s / d;
+            }
+        }
+        l
+    }
+
+    #[test]
+    fn cholesky_rounds_as_the_dot_product_form() {
+        let b = random(23, 17, 3);
+        let a = b.transpose() * &b + DMatrix::identity(17, 17);
+        let mut l = a.clone();
+        cholesky_lower(&mut l).unwrap();
+        assert_eq!(l, cholesky_reference(&a));
     }
 
     #[test]

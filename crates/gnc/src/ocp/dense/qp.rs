@@ -472,37 +472,51 @@ impl DenseQp {
     }
 
     /// H = LLᵀ in place, then J = L⁻ᵀ; false when H is not positive definite.
+    ///
+    /// Both by columns (axpys on contiguous columns, vectorised) with every entry's sum taken
+    /// in the same order as the dot-product forms L_ic = (H_ic − Σ_k L_ik L_ck)/L_cc and
+    /// J_ki = (δ_ki − Σ_{c=k}^{i−1} L_ic J_kc)/L_ii: the same rounding.
     fn factorize(&mut self, h: &DMatrix<f64>) -> bool {
         let n = self.n;
-        let l = &mut self.r; // the lower factor, temporarily in R's storage
-        l.copy_from(h);
+        self.r.copy_from(h);
+        // The lower factor, temporarily in R's storage.
+        let l = self.r.as_mut_slice();
         for c in 0..n {
-            let mut s = l[(c, c)];
+            let (done, rest) = l.split_at_mut(c * n);
+            let col = &mut rest[c..n];
             for k in 0..c {
-                s -= l[(c, k)] * l[(c, k)];
+                let lk = &done[k * n + c..(k + 1) * n];
+                let lck = lk[0];
+                for (v, &x) in col.iter_mut().zip(lk) {
+                    *v -= x * lck;
+                }
             }
+            let s = col[0];
             if !(s > 0.0) || !s.is_finite() {
                 return false;
             }
             let dcc = s.sqrt();
-            l[(c, c)] = dcc;
-            for i in c + 1..n {
-                let mut v = l[(i, c)];
-                for k in 0..c {
-                    v -= l[(i, k)] * l[(c, k)];
-                }
-                l[(i, c)] = v / dcc;
+            col[0] = dcc;
+            for v in &mut col[1..] {
+                *v /= dcc;
             }
         }
-        // J = L⁻ᵀ: column k of L⁻¹ by forward substitution is row k of J.
+        // J = L⁻ᵀ (upper triangular): column i from the columns before it.
         self.j.fill(0.0);
-        for k in 0..n {
-            for i in k..n {
-                let mut v = if i == k { 1.0 } else { 0.0 };
-                for c in k..i {
-                    v -= l[(i, c)] * self.j[(k, c)];
+        let js = self.j.as_mut_slice();
+        for i in 0..n {
+            let (done, rest) = js.split_at_mut(i * n);
+            let v = &mut rest[..=i];
+            v[i] = 1.0;
+            for c in 0..i {
+                let lic = l[c * n + i];
+                for (vk, &jk) in v.iter_mut().zip(&done[c * n..=c * n + c]) {
+                    *vk -= lic * jk;
                 }
-                self.j[(k, i)] = v / l[(i, i)];
+            }
+            let lii = l[i * n + i];
+            for vk in v.iter_mut() {
+                *vk /= lii;
             }
         }
         self.r.fill(0.0);

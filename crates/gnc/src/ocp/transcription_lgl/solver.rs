@@ -53,30 +53,41 @@ impl<const NX: usize, const NU: usize, const NP: usize> LglSolution<NX, NU, NP> 
     pub fn max_abs_u(&self) -> f64 {
         self.u.iter().flat_map(|u| u.iter()).fold(0.0f64, |m, v| m.max(v.abs()))
     }
-    fn weights_at(&self, t: f64) -> Option<Vec<f64>> {
+    /// The barycentric interpolation weights at time t into `v` (one per node; all zero when
+    /// they cannot be formed): a node's unit vector at a node time.
+    fn weights_into(&self, t: f64, v: &mut Vec<f64>) {
+        let n = self.t.len();
+        v.clear();
         if let Some(k) = self.t.iter().position(|&tk| tk == t) {
-            let mut e = vec![0.0; self.t.len()];
-            e[k] = 1.0;
-            return Some(e);
+            v.resize(n, 0.0);
+            v[k] = 1.0;
+            return;
         }
-        let mut v: Vec<f64> = self.t.iter().zip(&self.bary).map(|(tk, b)| b / (t - tk)).collect();
+        v.extend(self.t.iter().zip(&self.bary).map(|(tk, b)| b / (t - tk)));
         let s: f64 = v.iter().sum();
         if !s.is_finite() || s == 0.0 {
-            return None;
+            v.iter_mut().for_each(|x| *x = 0.0);
+            return;
         }
         v.iter_mut().for_each(|x| *x /= s);
-        Some(v)
+    }
+    /// The state and control polynomials at time t, with `buf` as the weights' workspace (one
+    /// set of weights for both; the same arithmetic as [`state_at`](Self::state_at) and
+    /// [`control_at`](Self::control_at)).
+    fn interpolate_with(&self, t: f64, buf: &mut Vec<f64>) -> (SVector<f64, NX>, SVector<f64, NU>) {
+        self.weights_into(t, buf);
+        let x = self.x.iter().zip(buf.iter()).fold(SVector::zeros(), |acc, (x, w)| acc + x * *w);
+        let u = self.u.iter().zip(buf.iter()).fold(SVector::zeros(), |acc, (u, w)| acc + u * *w);
+        (x, u)
     }
     /// The state polynomial at time t (barycentric interpolation; t may be outside the
     /// horizon, where it extrapolates).
     pub fn state_at(&self, t: f64) -> SVector<f64, NX> {
-        let l = self.weights_at(t).unwrap_or_else(|| vec![0.0; self.t.len()]);
-        self.x.iter().zip(&l).fold(SVector::zeros(), |acc, (x, w)| acc + x * *w)
+        self.interpolate_with(t, &mut Vec::new()).0
     }
     /// The control polynomial at time t (barycentric interpolation).
     pub fn control_at(&self, t: f64) -> SVector<f64, NU> {
-        let l = self.weights_at(t).unwrap_or_else(|| vec![0.0; self.t.len()]);
-        self.u.iter().zip(&l).fold(SVector::zeros(), |acc, (u, w)| acc + u * *w)
+        self.interpolate_with(t, &mut Vec::new()).1
     }
 }
 
@@ -85,6 +96,11 @@ impl<const NX: usize, const NU: usize, const NP: usize> LglSolution<NX, NU, NP> 
 pub struct LglSolver<M, C, P, const NX: usize, const NU: usize, const NG: usize, const NP: usize = 0> {
     tr: LglTranscription<M, C, P, NX, NU, NG, NP>,
     sqp: SqpSolver,
+    // Warm-start workspaces (interpolation weights, nodal states and controls): no
+    // allocation per warm start.
+    wbuf: Vec<f64>,
+    xbuf: Vec<SVector<f64, NX>>,
+    ubuf: Vec<SVector<f64, NU>>,
 }
 
 impl<M, C, P, const NX: usize, const NU: usize, const NG: usize, const NP: usize> std::fmt::Debug
@@ -113,7 +129,7 @@ where
     ) -> Result<Self, OcpError> {
         let tr = LglTranscription::new(ocp, &lgl)?;
         let sqp = SqpSolver::new(&tr, sqp)?;
-        Ok(Self { tr, sqp })
+        Ok(Self { tr, sqp, wbuf: Vec::new(), xbuf: Vec::new(), ubuf: Vec::new() })
     }
 
     /// The transcription.
@@ -263,9 +279,14 @@ where
             && prev.t.last() == self.tr.times().last();
         let (a, b) = (prev.t.first().copied().unwrap_or(0.0), prev.t.last().copied().unwrap_or(0.0));
         let at = |t: f64| if hold && a <= b { t.clamp(a, b) } else { t };
-        let xs: Vec<_> = self.tr.times().iter().map(|&t| prev.state_at(at(t))).collect();
-        let us: Vec<_> = self.tr.times().iter().map(|&t| prev.control_at(at(t))).collect();
-        self.tr.pack(&xs, &us, &mut self.sqp.y, &mut self.sqp.w);
+        self.xbuf.clear();
+        self.ubuf.clear();
+        for &t in self.tr.times() {
+            let (x, u) = prev.interpolate_with(at(t), &mut self.wbuf);
+            self.xbuf.push(x);
+            self.ubuf.push(u);
+        }
+        self.tr.pack(&self.xbuf, &self.ubuf, &mut self.sqp.y, &mut self.sqp.w);
         // Multipliers from the previous solution: μ and ν always (same structure); λ as well
         // when the nodes did not move, else re-estimated on the first iteration.
         if prev.mu.len() == self.sqp.mu.len() && prev.nu.len() == self.sqp.nu.len() {

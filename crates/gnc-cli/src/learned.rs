@@ -3,7 +3,7 @@
 //! map, and a saved policy as an external controller for `gnc eval`.
 
 use gnc_rl::features::{ActionSet, FeatureMap, QuadraticActionFeatures};
-use gnc_rl::qlearn::QLearner;
+use gnc_rl::qlearn::{QLearner, saved_feature_map};
 use gnc_rocket::eval::ExternalController;
 use gnc_rocket::learning::{FnController, THESIS_Q_FEATURES, ThesisQFeatures, thesis_action_levels};
 use gnc_rocket::params::VehicleParams;
@@ -71,11 +71,16 @@ pub fn policy_file(path: &Path, algo: &str) -> PathBuf {
 pub fn qlearn_controller(path: &Path) -> Result<ExternalController, String> {
     let file = policy_file(path, "qlearn");
     let vp = VehicleParams::default();
-    // The file names its feature map; the first map that fits is the one it was trained with.
-    let (thesis, quadratic) = (rocket_features("thesis", &vp)?, rocket_features("quadratic", &vp)?);
-    let q = QLearner::load(thesis, &file)
-        .or_else(|_| QLearner::load(quadratic, &file))
-        .map_err(|e| e.to_string())?;
+    // The file names the feature map it was trained with.
+    let stored = saved_feature_map(&file).map_err(|e| e.to_string())?;
+    let features = ["thesis", "quadratic"]
+        .into_iter()
+        .map(|n| rocket_features(n, &vp))
+        .collect::<Result<Vec<_>, _>>()?
+        .into_iter()
+        .find(|f| f.name() == stored)
+        .ok_or_else(|| format!("{}: feature map {stored:?} is not one of the rocket's", file.display()))?;
+    let q = QLearner::load(features, &file).map_err(|e| e.to_string())?;
     let q = Arc::new(q);
     Ok(ExternalController {
         name: "qlearn".into(),

@@ -344,6 +344,19 @@ impl<F: FeatureMap> QLearner<F> {
     }
 }
 
+/// The name of the feature map a file saved by [`QLearner::save`] was written with (to pick the
+/// map before [`QLearner::load`]).
+///
+/// # Errors
+/// The file cannot be read or is not such a file.
+pub fn saved_feature_map(path: &std::path::Path) -> Result<String, RlError> {
+    let p = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|source| RlError::Io { path: p.clone(), source })?;
+    let f: SavedQ =
+        serde_json::from_str(&text).map_err(|e| RlError::Format { path: p, msg: e.to_string() })?;
+    Ok(f.feature_map)
+}
+
 const FORMAT: &str = "gnc-rl/linear-q/1";
 
 #[derive(Serialize, Deserialize)]

@@ -43,6 +43,68 @@ pub fn core_figures(keep: &dyn Fn(&str) -> bool) -> Vec<Figure> {
     out
 }
 
+/// An agent with `hidden` networks and batch `batch` whose replay holds 10⁴ random rocket-sized
+/// transitions (8 observations, 3 actions), every update a critic and an actor step.
+fn filled_agent(hidden: Vec<usize>, batch: usize) -> gnc_rl::td3::Agent {
+    use rand::Rng as _;
+    let s = gnc_rl::td3::AgentSettings {
+        activations: vec![gnc_rl::nn::Activation::Relu; hidden.len()],
+        hidden,
+        batch,
+        policy_delay: 1,
+        buffer: 10_000,
+        learning_starts: 0,
+        ..gnc_rl::td3::AgentSettings::default()
+    };
+    let mut agent = gnc_rl::td3::Agent::new(8, 3, s).expect("valid settings");
+    let mut rng = gnc::rng::stream(0, "bench.rl");
+    for _ in 0..10_000 {
+        let o: Vec<f64> = (0..8).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let a: Vec<f32> = (0..3).map(|_| rng.random_range(-1.0..1.0)).collect();
+        agent.observe(&o, &a, rng.random_range(-1.0..1.0), &o, false);
+    }
+    agent
+}
+
+/// The learners' figures: one TD3 gradient step (twin critics and the actor) at the anchor's
+/// size (256-256, batch 256) and at our default (128-128, batch 128), and training throughput
+/// on the rocket (environment steps per second of `gnc train td3` with its defaults).
+pub fn rl_figures(keep: &dyn Fn(&str) -> bool) -> Vec<Figure> {
+    let mut out = Vec::new();
+    if keep("rl.td3_update") {
+        let mut a = filled_agent(vec![256, 256], 256);
+        out.push(time_per_call("rl.td3_update", Unit::Us, 2.0, || a.update().critic_loss));
+    }
+    if keep("rl.td3_update_default") {
+        let mut a = filled_agent(vec![128, 128], 128);
+        out.push(time_per_call("rl.td3_update_default", Unit::Us, 2.0, || a.update().critic_loss));
+    }
+    if keep("rl.train_steps_per_s") {
+        use gnc_rocket::env::{EnvConfig, ObservationMode, RocketEnv, TimeLimit};
+        let cfg = EnvConfig { observation: ObservationMode::Thesis, ..EnvConfig::default() };
+        let mut env = TimeLimit::new(RocketEnv::new(cfg).expect("default env"), gnc_rocket::cases::MAX_STEPS);
+        let (low, high) = gnc_rl::td3::action_box(&env).expect("bounded actions");
+        let s = gnc_rl::td3::AgentSettings { random_steps: 0, learning_starts: 256, ..Default::default() };
+        let mut agent = gnc_rl::td3::Agent::new(8, 3, s).expect("valid settings");
+        let t0 = std::time::Instant::now();
+        let mut k = 0;
+        while t0.elapsed().as_secs_f64() < 3.0 {
+            let case = gnc_rocket::cases::training_case(0, k);
+            gnc_rl::td3::episode::train_episode(
+                &mut agent,
+                &mut env,
+                (&low, &high),
+                Some(k),
+                Some(&case.reset_options()),
+            )
+            .expect("training runs");
+            k += 1;
+        }
+        out.push(gnc::bench::throughput("rl.train_steps_per_s", agent.steps(), t0.elapsed()));
+    }
+    out
+}
+
 /// Every figure, optionally only those whose name starts with `filter` (the others are not
 /// timed).
 pub fn all(filter: Option<&str>) -> Vec<Figure> {
@@ -52,6 +114,7 @@ pub fn all(filter: Option<&str>) -> Vec<Figure> {
         gnc_tether::bench::figures_where,
         gnc_tether::bench_ocp::figures_where,
         gnc_rocket::bench::figures_where,
+        rl_figures,
     ];
     let keep = |name: &str| filter.is_none_or(|p| name.starts_with(p));
     sources.iter().flat_map(|f| f(&keep)).collect()

@@ -1,4 +1,4 @@
-//! `gnc eval --controller pid|thesis-pid|lqr|mpc|qlearn [--policy PATH] [--cases thesis|dispersed:N[:SEED]]
+//! `gnc eval --controller pid|thesis-pid|lqr|mpc|qlearn|td3|ddpg [--policy PATH] [--cases thesis|dispersed:N[:SEED]]
 //! [--preset thesis|physical] [--deck committed|wide] [--out DIR] [--json]`: run a landing
 //! controller on the cases in parallel, print a table per case and a summary (or one JSON
 //! object), and write a replay per case (`DIR/case-NN.json` and `.html`).
@@ -13,10 +13,10 @@ use std::path::PathBuf;
 #[derive(Clone, Debug, PartialEq, Eq, clap::Args)]
 pub struct EvalArgs {
     /// The controller: pid (designed by root locus), thesis-pid (the thesis's gains), lqr, mpc,
-    /// or a learned policy: qlearn (with --policy).
+    /// or a learned policy: qlearn, td3, ddpg (with --policy).
     #[arg(long, default_value = "mpc")]
     pub controller: String,
-    /// The learned policy: a file, or the folder `gnc train` wrote (`DIR/qlearn.json`).
+    /// The learned policy: a file, or the folder `gnc train` wrote (`DIR/<controller>.json`).
     #[arg(long)]
     pub policy: Option<PathBuf>,
     /// The cases: `thesis` (the 24) or `dispersed:N[:SEED]` (N drawn over the thesis envelope).
@@ -58,8 +58,16 @@ fn parse(a: &EvalArgs) -> Result<EvalOptions, String> {
             let p = a.policy.as_ref().ok_or("--controller qlearn needs --policy PATH (see gnc train)")?;
             (ControllerKind::Mpc, Some(crate::learned::qlearn_controller(p)?))
         }
+        algo @ ("td3" | "ddpg") => {
+            let p = a
+                .policy
+                .as_ref()
+                .ok_or_else(|| format!("--controller {algo} needs --policy PATH (see gnc train)"))?;
+            let algo = if algo == "td3" { "td3" } else { "ddpg" };
+            (ControllerKind::Mpc, Some(crate::learned::actor_controller(p, algo)?))
+        }
         name => {
-            let kind = ControllerKind::parse(name).map_err(|err| format!("{}, qlearn", e(err)))?;
+            let kind = ControllerKind::parse(name).map_err(|err| format!("{}, qlearn, td3, ddpg", e(err)))?;
             (kind, None)
         }
     };

@@ -1,3 +1,5 @@
+//! `gnc train ddpg|td3` is in [`crate::train_ac`].
+//!
 //! `gnc train qlearn [--episodes N] [--minutes M] [--seed S] [--out DIR] [--resume]
 //! [--preset thesis|physical] [--fine] [--features thesis|quadratic] [--config FILE.toml]`: train a landing policy on starts
 //! drawn over the thesis envelope (`gnc_rocket::cases::training_case`, never an evaluation
@@ -23,20 +25,25 @@ use std::time::Instant;
 /// Arguments of `gnc train`.
 #[derive(Clone, Debug, PartialEq, clap::Args)]
 pub struct TrainArgs {
-    /// The learner: qlearn (linear function approximation, the thesis's features).
+    /// The learner: td3, ddpg (actor–critic networks) or qlearn (linear function
+    /// approximation).
     pub algo: String,
-    /// Episodes to train (in total, counting a resumed checkpoint's).
+    /// qlearn: episodes to train (in total, counting a resumed checkpoint's).
     #[arg(long)]
     pub episodes: Option<u64>,
+    /// ddpg/td3: environment steps to train (in total, counting a resumed checkpoint's).
+    #[arg(long)]
+    pub steps: Option<u64>,
     /// Wall-time budget of this invocation, minutes.
     #[arg(long)]
     pub minutes: Option<f64>,
     /// Seed of the weights, the exploration and the training starts.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Folder of the policy (`DIR/qlearn.json`) and the training summary.
-    #[arg(long, default_value = "gnc-out/train-qlearn")]
-    pub out: PathBuf,
+    /// Folder of the policy (`DIR/<algo>.json`), the checkpoint and `progress.csv` (default
+    /// `gnc-out/train-<algo>`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
     /// Continue from the checkpoint in --out.
     #[arg(long)]
     pub resume: bool,
@@ -49,13 +56,27 @@ pub struct TrainArgs {
     /// Feature map: thesis (its 20 hand-made features) or quadratic ([1, s] ⊗ [1, a, a²]).
     #[arg(long, default_value = "thesis")]
     pub features: String,
-    /// Learning settings: a TOML file of `gnc_rl::qlearn::QSettings` fields (the seed comes
-    /// from --seed).
+    /// Learning settings: a TOML file of `gnc_rl::qlearn::QSettings` or
+    /// `gnc_rl::td3::AgentSettings` fields (the seed comes from --seed).
     #[arg(long)]
     pub config: Option<PathBuf>,
-    /// Checkpoint every this many episodes.
+    /// qlearn: checkpoint every this many episodes.
     #[arg(long, default_value_t = 200)]
     pub checkpoint_every: u64,
+    /// ddpg/td3: checkpoint at the first episode end after every this many steps.
+    #[arg(long, default_value_t = 100_000)]
+    pub checkpoint_steps: u64,
+    /// ddpg/td3: check the policy on the held-out starts every this many steps (the best is
+    /// kept).
+    #[arg(long, default_value_t = 20_000)]
+    pub eval_every: u64,
+}
+
+impl TrainArgs {
+    /// The output folder.
+    pub fn out_dir(&self) -> PathBuf {
+        self.out.clone().unwrap_or_else(|| PathBuf::from(format!("gnc-out/train-{}", self.algo)))
+    }
 }
 
 fn settings(a: &TrainArgs) -> Result<QSettings, String> {
@@ -84,21 +105,26 @@ pub fn run(a: &TrainArgs) -> i32 {
 
 fn train(a: &TrainArgs) -> Result<(), (i32, String)> {
     let bad = |m: String| (2, m);
-    if a.algo != "qlearn" {
-        return Err(bad(format!(
-            "train: unknown learner {:?} (accepted: qlearn; ddpg and td3 are not built yet)",
-            a.algo
-        )));
-    }
-    if a.episodes.is_none() && a.minutes.is_none() {
-        return Err(bad("train: give --episodes N or --minutes M".into()));
-    }
     if let Some(m) = a.minutes.filter(|m| !(m.is_finite() && *m > 0.0)) {
         return Err(bad(format!("--minutes: {m} is not a number > 0")));
     }
+    match a.algo.as_str() {
+        "qlearn" => train_qlearn(a),
+        "td3" => crate::train_ac::train(a, gnc_rl::td3::Algo::Td3),
+        "ddpg" => crate::train_ac::train(a, gnc_rl::td3::Algo::Ddpg),
+        other => Err(bad(format!("train: unknown learner {other:?} (accepted: td3, ddpg, qlearn)"))),
+    }
+}
+
+fn train_qlearn(a: &TrainArgs) -> Result<(), (i32, String)> {
+    let bad = |m: String| (2, m);
+    let out = a.out_dir();
+    if a.episodes.is_none() && a.minutes.is_none() {
+        return Err(bad("train: give --episodes N or --minutes M".into()));
+    }
     let preset = Preset::parse(&a.preset).map_err(|e| bad(format!("--{e}")))?;
     let cfg = EnvConfig { preset, observation: ObservationMode::Thesis, ..EnvConfig::default() };
-    let file = a.out.join("qlearn.json");
+    let file = out.join("qlearn.json");
     let mut q = if a.resume {
         let f = rocket_features(&a.features, &cfg.vehicle).map_err(bad)?;
         QLearner::load(f, &file).map_err(|e| (1, e.to_string()))?
@@ -106,7 +132,7 @@ fn train(a: &TrainArgs) -> Result<(), (i32, String)> {
         let f = rocket_features(&a.features, &cfg.vehicle).map_err(bad)?;
         QLearner::new(f, rocket_actions(a.fine), settings(a).map_err(bad)?).map_err(|e| bad(e.to_string()))?
     };
-    std::fs::create_dir_all(&a.out).map_err(|e| (1, format!("{}: {e}", a.out.display())))?;
+    std::fs::create_dir_all(&out).map_err(|e| (1, format!("{}: {e}", out.display())))?;
     let mut env = TimeLimit::new(RocketEnv::new(cfg).map_err(|e| bad(e.to_string()))?, MAX_STEPS);
     let target = a.episodes.unwrap_or(u64::MAX);
     let bar = indicatif::ProgressBar::new(a.episodes.map_or(0, |n| n.saturating_sub(q.episodes())));
@@ -144,7 +170,8 @@ fn train(a: &TrainArgs) -> Result<(), (i32, String)> {
                 recent.iter().filter(|r| r.1).count() as f64 / n,
                 q.epsilon()
             );
-            append(&a.out.join("progress.csv"), &line).map_err(|e| (1, e))?;
+            append(&out.join("progress.csv"), "episodes,mean_return_100,landed_100,epsilon\n", &line)
+                .map_err(|e| (1, e))?;
         }
     }
     bar.finish();
@@ -154,14 +181,13 @@ fn train(a: &TrainArgs) -> Result<(), (i32, String)> {
         q.episodes(),
         t0.elapsed().as_secs_f64(),
         file.display(),
-        a.out.display()
+        out.display()
     );
     Ok(())
 }
 
-/// Append `line` to `path`, with the header `episodes,mean_return_100,landed_100,epsilon` first
-/// if the file is new.
-fn append(path: &std::path::Path, line: &str) -> Result<(), String> {
+/// Append `line` to `path`, with the line `head` first if the file is new.
+pub fn append(path: &std::path::Path, head: &str, line: &str) -> Result<(), String> {
     use std::io::Write;
     let new = !path.exists();
     let mut f = std::fs::OpenOptions::new()
@@ -169,6 +195,6 @@ fn append(path: &std::path::Path, line: &str) -> Result<(), String> {
         .append(true)
         .open(path)
         .map_err(|e| format!("{}: {e}", path.display()))?;
-    let head = if new { "episodes,mean_return_100,landed_100,epsilon\n" } else { "" };
+    let head = if new { head } else { "" };
     f.write_all(format!("{head}{line}").as_bytes()).map_err(|e| format!("{}: {e}", path.display()))
 }

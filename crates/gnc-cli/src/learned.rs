@@ -94,3 +94,42 @@ pub fn qlearn_controller(path: &Path) -> Result<ExternalController, String> {
         }),
     })
 }
+
+/// A saved DDPG or TD3 policy (`DIR/<algo>.json` or the file itself) as an external
+/// controller of `gnc eval`.
+///
+/// # Errors
+/// The file cannot be read, is not a policy file, or does not fit the rocket (8 observations,
+/// 3 actions).
+pub fn actor_controller(path: &Path, algo: &'static str) -> Result<ExternalController, String> {
+    let file = policy_file(path, algo);
+    let pol = gnc_rl::td3::BoxPolicy::load(&file).map_err(|e| e.to_string())?;
+    actor_from(pol, algo, &file.display().to_string())
+}
+
+/// The external controller of a policy read from `source`.
+fn actor_from(
+    pol: gnc_rl::td3::BoxPolicy,
+    algo: &'static str,
+    source: &str,
+) -> Result<ExternalController, String> {
+    if pol.policy.actor.input() != 8 || pol.policy.actor.output() != 3 {
+        return Err(format!(
+            "{source}: the actor maps {} inputs to {} outputs; the rocket's thesis observation has 8 and its action 3",
+            pol.policy.actor.input(),
+            pol.policy.actor.output()
+        ));
+    }
+    let pol = Arc::new(pol);
+    Ok(ExternalController {
+        name: algo.into(),
+        build: Arc::new(move |_cfg| {
+            let mut p = (*pol).clone();
+            Ok(Box::new(FnController::new(algo, move |obs: &[f64; 8]| {
+                let mut u = [0.0; 3];
+                p.act(obs, &mut u);
+                u
+            })))
+        }),
+    })
+}

@@ -13,6 +13,7 @@ mod cmd_train;
 mod cmd_validate;
 mod learned;
 mod scenario;
+mod train_ac;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;

@@ -263,7 +263,8 @@ fn train_qlearn_resumes_exactly_and_eval_reads_the_policy() {
     for (args, needle) in [
         (&["eval", "--controller", "qlearn"][..], "--policy"),
         (&["eval", "--controller", "qlearn", "--policy", "missing"][..], "missing"),
-        (&["train", "ddpg", "--episodes", "1"][..], "ddpg"),
+        (&["train", "ddpg", "--episodes", "1"][..], "--steps"),
+        (&["train", "sarsa", "--steps", "1"][..], "sarsa"),
         (&["train", "qlearn"][..], "--episodes"),
     ] {
         let o = gnc(args, &d);
@@ -271,4 +272,86 @@ fn train_qlearn_resumes_exactly_and_eval_reads_the_policy() {
         assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
         assert!(err.contains(needle), "{args:?}: {err}");
     }
+}
+
+/// Small networks so that the test trains thousands of steps in seconds.
+const SMALL_TD3: &str = "algo = \"td3\"\nhidden = [16, 16]\nactivations = [\"relu\", \"relu\"]\nbatch = 32\nbuffer = 50000\nrandom_steps = 1000\nlearning_starts = 500\n";
+
+#[test]
+fn train_td3_killed_between_checkpoints_resumes_to_the_same_state() {
+    let d = scratch("td3-kill");
+    std::fs::write(d.join("small.toml"), SMALL_TD3).unwrap();
+    let args = |out: &'static str| -> Vec<&'static str> {
+        vec![
+            "train",
+            "td3",
+            "--config",
+            "small.toml",
+            "--steps",
+            "12000",
+            "--seed",
+            "3",
+            "--checkpoint-steps",
+            "1500",
+            "--eval-every",
+            "4000",
+            "--out",
+            out,
+        ]
+    };
+    let ok = |o: &Output| assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    ok(&gnc(&args("a"), &d));
+    // The same run, killed once its first checkpoint is on disk (so between checkpoints), then
+    // resumed to the same step count.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_gnc"))
+        .args(args("b"))
+        .current_dir(&d)
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("gnc runs");
+    let ckpt = d.join("b/td3.ckpt");
+    let t0 = std::time::Instant::now();
+    while !ckpt.exists() {
+        assert!(child.try_wait().unwrap().is_none(), "the run ended before its first checkpoint");
+        assert!(t0.elapsed().as_secs() < 300, "no checkpoint after 5 minutes");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let killed = child.try_wait().unwrap().is_none();
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(killed, "the run finished before it could be killed: give it more steps");
+    let mut resume = args("b");
+    resume.push("--resume");
+    ok(&gnc(&resume, &d));
+    let (a, b) = (std::fs::read(d.join("a/td3.ckpt")).unwrap(), std::fs::read(d.join("b/td3.ckpt")).unwrap());
+    assert!(a == b, "the resumed run's final state (parameters, optimiser, replay, RNG) differs");
+    for f in ["td3.json", "td3-last.json"] {
+        assert_eq!(
+            std::fs::read(d.join("a").join(f)).unwrap(),
+            std::fs::read(d.join("b").join(f)).unwrap(),
+            "{f}"
+        );
+    }
+    let o = gnc(
+        &[
+            "eval",
+            "--controller",
+            "td3",
+            "--policy",
+            "a",
+            "--cases",
+            "dispersed:2:1",
+            "--json",
+            "--no-replays",
+        ],
+        &d,
+    );
+    ok(&o);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("one JSON object");
+    assert_eq!(v["controller"], "td3");
+    // A checkpoint that is not one is refused with a message naming it.
+    std::fs::write(d.join("b/td3.ckpt"), b"not a checkpoint").unwrap();
+    let o = gnc(&resume, &d);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("td3.ckpt"));
 }

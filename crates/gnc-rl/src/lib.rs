@@ -9,7 +9,11 @@
 //!   with exponential decay, off-policy TD(0) (the thesis's Main Algorithm 3); train, save, load,
 //!   evaluate.
 //!
-//! DDPG and TD3 come next (see the learning-controllers issue).
+//! * [`td3`]: DDPG and TD3 (actor–critic with target networks, replay, exploration noise,
+//!   observation normalisation), checkpoints that resume bit for bit, saved policies.
+//! * [`nn`]: the lean f32 MLP with hand-written backward passes and Adam that they train.
+//! * [`replay`], [`noise`], [`normalize`]: the replay buffer, OU and Gaussian exploration
+//!   noise, running observation statistics.
 //!
 //! # Example
 //! ```
@@ -24,7 +28,12 @@
 #![deny(missing_docs)]
 
 pub mod features;
+pub mod nn;
+pub mod noise;
+pub mod normalize;
 pub mod qlearn;
+pub mod replay;
+pub mod td3;
 
 /// Errors of the learning code.
 #[derive(Debug, thiserror::Error)]

@@ -183,6 +183,13 @@ pub fn training_case(seed: u64, k: u64) -> BenchmarkCase {
     envelope_case("rocket.training", seed, k as usize)
 }
 
+/// Held-out start `k` of a learning run with `seed`, for choosing among its checkpoints: the
+/// same envelope, the stream "rocket.validation.k" (disjoint from the training starts and from
+/// every evaluation case).
+pub fn validation_case(seed: u64, k: u64) -> BenchmarkCase {
+    envelope_case("rocket.validation", seed, k as usize)
+}
+
 /// Case `k` of the envelope drawn from the stream "`stream`.k" of `seed`.
 fn envelope_case(stream: &str, seed: u64, k: usize) -> BenchmarkCase {
     let mut rng = gnc::rng::stream(seed, &format!("{stream}.{k}"));

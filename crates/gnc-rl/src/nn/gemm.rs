@@ -84,12 +84,35 @@ fn at(x: &Op<'_>, i: usize, j: usize) -> f32 {
 }
 
 fn small(alpha: f32, a: Op<'_>, b: Op<'_>, beta: f32, c: &mut [f32], (m, k, n): (usize, usize, usize)) {
-    for i in 0..m {
-        for j in 0..n {
-            let s: f32 = (0..k).map(|l| at(&a, i, l) * at(&b, l, j)).sum();
-            let cij = &mut c[i * n + j];
-            // β = 0 overwrites (C may hold anything), as BLAS defines it.
-            *cij = if beta == 0.0 { alpha * s } else { alpha * s + beta * *cij };
+    // β = 0 overwrites (C may hold anything), as BLAS defines it.
+    if beta == 0.0 {
+        c.fill(0.0);
+    } else if beta != 1.0 {
+        c.iter_mut().for_each(|v| *v *= beta);
+    }
+    if !b.t {
+        // Rows of B are contiguous: C[i, :] += α·A(i, l)·B[l, :] (an output layer's backward).
+        for (i, crow) in c.chunks_exact_mut(n).enumerate() {
+            for l in 0..k {
+                let s = alpha * at(&a, i, l);
+                crow.iter_mut().zip(&b.data[l * n..(l + 1) * n]).for_each(|(c, b)| *c += s * b);
+            }
+        }
+    } else if !a.t {
+        // B = Xᵀ with X's rows contiguous: C[i, j] += α·⟨A[i, :], X[j, :]⟩ (an output layer's
+        // forward).
+        for (i, crow) in c.chunks_exact_mut(n).enumerate() {
+            let ar = &a.data[i * k..(i + 1) * k];
+            for (j, cij) in crow.iter_mut().enumerate() {
+                let xr = &b.data[j * k..(j + 1) * k];
+                *cij += alpha * ar.iter().zip(xr).map(|(a, x)| a * x).sum::<f32>();
+            }
+        }
+    } else {
+        for i in 0..m {
+            for j in 0..n {
+                c[i * n + j] += alpha * (0..k).map(|l| at(&a, i, l) * at(&b, l, j)).sum::<f32>();
+            }
         }
     }
 }

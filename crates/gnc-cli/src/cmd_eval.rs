@@ -16,7 +16,8 @@ pub struct EvalArgs {
     /// or a learned policy: qlearn, td3, ddpg (with --policy).
     #[arg(long, default_value = "mpc")]
     pub controller: String,
-    /// The learned policy: a file, or the folder `gnc train` wrote (`DIR/<controller>.json`).
+    /// The learned policy: a file, or the folder `gnc train` wrote (`DIR/<controller>.json`);
+    /// td3 without it uses the policy shipped in the binary.
     #[arg(long)]
     pub policy: Option<PathBuf>,
     /// The cases: `thesis` (the 24) or `dispersed:N[:SEED]` (N drawn over the thesis envelope).
@@ -59,12 +60,8 @@ fn parse(a: &EvalArgs) -> Result<EvalOptions, String> {
             (ControllerKind::Mpc, Some(crate::learned::qlearn_controller(p)?))
         }
         algo @ ("td3" | "ddpg") => {
-            let p = a
-                .policy
-                .as_ref()
-                .ok_or_else(|| format!("--controller {algo} needs --policy PATH (see gnc train)"))?;
             let algo = if algo == "td3" { "td3" } else { "ddpg" };
-            (ControllerKind::Mpc, Some(crate::learned::actor_controller(p, algo)?))
+            (ControllerKind::Mpc, Some(crate::learned::actor_controller(a.policy.as_deref(), algo)?))
         }
         name => {
             let kind = ControllerKind::parse(name).map_err(|err| format!("{}, qlearn, td3, ddpg", e(err)))?;

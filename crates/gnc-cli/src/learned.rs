@@ -95,16 +95,32 @@ pub fn qlearn_controller(path: &Path) -> Result<ExternalController, String> {
     })
 }
 
-/// A saved DDPG or TD3 policy (`DIR/<algo>.json` or the file itself) as an external
-/// controller of `gnc eval`.
+/// The TD3 policy shipped in the binary (`crates/gnc-cli/policies/td3.json`; how it was
+/// trained is in `policies/README.md`).
+pub const SHIPPED_TD3: &str = include_str!("../policies/td3.json");
+
+/// A saved DDPG or TD3 policy (`DIR/<algo>.json` or the file itself; without a path, the
+/// shipped one) as an external controller of `gnc eval`.
 ///
 /// # Errors
 /// The file cannot be read, is not a policy file, or does not fit the rocket (8 observations,
-/// 3 actions).
-pub fn actor_controller(path: &Path, algo: &'static str) -> Result<ExternalController, String> {
-    let file = policy_file(path, algo);
-    let pol = gnc_rl::td3::BoxPolicy::load(&file).map_err(|e| e.to_string())?;
-    actor_from(pol, algo, &file.display().to_string())
+/// 3 actions); no path for a kind that ships no policy.
+pub fn actor_controller(path: Option<&Path>, algo: &'static str) -> Result<ExternalController, String> {
+    match (path, algo) {
+        (Some(path), _) => {
+            let file = policy_file(path, algo);
+            let pol = gnc_rl::td3::BoxPolicy::load(&file).map_err(|e| e.to_string())?;
+            actor_from(pol, algo, &file.display().to_string())
+        }
+        (None, "td3") => {
+            let pol = gnc_rl::td3::BoxPolicy::from_json(SHIPPED_TD3)
+                .map_err(|e| format!("shipped td3 policy: {e}"))?;
+            actor_from(pol, algo, "the shipped td3 policy")
+        }
+        (None, _) => Err(format!(
+            "--controller {algo} needs --policy PATH (no {algo} policy is shipped; see gnc train)"
+        )),
+    }
 }
 
 /// The external controller of a policy read from `source`.
@@ -125,9 +141,13 @@ fn actor_from(
         name: algo.into(),
         build: Arc::new(move |_cfg| {
             let mut p = (*pol).clone();
+            // Held for `action_repeat` steps as in training (a fresh controller per case).
+            let (mut u, mut k) = ([0.0; 3], 0u64);
             Ok(Box::new(FnController::new(algo, move |obs: &[f64; 8]| {
-                let mut u = [0.0; 3];
-                p.act(obs, &mut u);
+                if k % u64::from(p.action_repeat) == 0 {
+                    p.act(obs, &mut u);
+                }
+                k += 1;
                 u
             })))
         }),

@@ -1,6 +1,7 @@
 //! `gnc train ddpg|td3`: an actor–critic landing policy trained on starts drawn over the thesis
 //! envelope (`gnc_rocket::cases::training_case`), with a held-out check every `--eval-every`
-//! steps on 32 starts of another stream (`validation_case`) that keeps the best policy
+//! steps on 32 starts of another stream (`validation_case`) of the actor and of its target
+//! (Polyak-averaged) network that keeps the best policy
 //! (`DIR/<algo>.json`; the last one is `DIR/<algo>-last.json`), a checkpoint of the whole
 //! training state at the first episode end after every `--checkpoint-steps` steps
 //! (`DIR/<algo>.ckpt`, atomic), and `--resume` that continues bit for bit.
@@ -25,6 +26,8 @@ const VALIDATION_STARTS: u64 = 32;
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
 struct LoopState {
     episodes: u64,
+    /// Environment steps (each decision holds its action for `action_repeat` of them).
+    env_steps: u64,
     next_eval: u64,
     next_checkpoint: u64,
     /// Best held-out score so far: (thesis landed, strict landed, −mean final cost).
@@ -112,15 +115,16 @@ pub fn train(a: &TrainArgs, algo: Algo) -> Result<(), (i32, String)> {
     };
     std::fs::create_dir_all(&out).map_err(|e| fail(format!("{}: {e}", out.display())))?;
     let seed = agent.settings().seed;
+    let repeat = agent.settings().action_repeat;
     let provenance = |agent: &Agent, st: &LoopState| {
         serde_json::json!({
-            "algo": name, "seed": seed, "preset": a.preset, "env_steps": agent.steps(),
+            "algo": name, "seed": seed, "preset": a.preset, "env_steps": st.env_steps, "decisions": agent.steps(),
             "episodes": st.episodes, "updates": agent.updates(), "held_out_score": st.best,
             "settings": agent.settings(),
         })
     };
     let target = a.steps.unwrap_or(u64::MAX);
-    let bar = indicatif::ProgressBar::new(a.steps.map_or(0, |n| n.saturating_sub(agent.steps())));
+    let bar = indicatif::ProgressBar::new(a.steps.map_or(0, |n| n.saturating_sub(st.env_steps)));
     bar.set_style(
         indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} steps  {msg}")
             .expect("valid template"),
@@ -128,10 +132,9 @@ pub fn train(a: &TrainArgs, algo: Algo) -> Result<(), (i32, String)> {
     let t0 = Instant::now();
     let out_of_time = || a.minutes.is_some_and(|m| t0.elapsed().as_secs_f64() >= 60.0 * m);
     let mut held_out = st.best;
-    while agent.steps() < target && !out_of_time() {
+    while st.env_steps < target && !out_of_time() {
         let k = st.episodes;
         let case = training_case(seed, k);
-        let before = agent.steps();
         let (fig, info) = train_episode(
             &mut agent,
             &mut env,
@@ -141,6 +144,7 @@ pub fn train(a: &TrainArgs, algo: Algo) -> Result<(), (i32, String)> {
         )
         .map_err(|e| fail(format!("episode {k}: {e}")))?;
         st.episodes += 1;
+        st.env_steps += fig.steps;
         if st.recent.len() == 100 {
             st.recent.pop_front();
         }
@@ -148,25 +152,34 @@ pub fn train(a: &TrainArgs, algo: Algo) -> Result<(), (i32, String)> {
         let n = st.recent.len() as f64;
         let mean_return = st.recent.iter().map(|r| r.0).sum::<f64>() / n;
         let landed = st.recent.iter().filter(|r| r.1).count() as f64 / n;
-        bar.inc(agent.steps() - before);
+        bar.inc(fig.steps);
         bar.set_message(format!(
             "ep {} return {mean_return:.1} landed {:.0} % (last {n}); held-out best {}",
             st.episodes,
             100.0 * landed,
             held_out.map_or("—".into(), |b| format!("{}/{VALIDATION_STARTS} ({} strict)", b.0, b.1))
         ));
-        if agent.steps() >= st.next_eval {
-            st.next_eval = (agent.steps() / every_eval + 1) * every_eval;
-            let mut pol = BoxPolicy::new(agent.policy(), low.clone(), high.clone(), name);
-            let score = validate(&mut pol, &mut check_env, seed).map_err(fail)?;
-            if better(score, st.best) {
-                st.best = Some(score);
-                held_out = st.best;
-                pol.save(&best_file, provenance(&agent, &st)).map_err(|e| fail(e.to_string()))?;
+        if st.env_steps >= st.next_eval {
+            st.next_eval = (st.env_steps / every_eval + 1) * every_eval;
+            // Both the actor and its Polyak-averaged target are candidates.
+            let mut score = (0, 0, f64::NEG_INFINITY);
+            for (which, p) in [("actor", agent.policy()), ("target actor", agent.target_policy())] {
+                let mut pol = BoxPolicy::new(p, low.clone(), high.clone(), name).with_action_repeat(repeat);
+                let s = validate(&mut pol, &mut check_env, seed).map_err(fail)?;
+                if better(s, Some(score)) {
+                    score = s;
+                }
+                if better(s, st.best) {
+                    st.best = Some(s);
+                    held_out = st.best;
+                    let mut prov = provenance(&agent, &st);
+                    prov["network"] = which.into();
+                    pol.save(&best_file, prov).map_err(|e| fail(e.to_string()))?;
+                }
             }
             let line = format!(
                 "{},{},{mean_return:.3},{landed:.3},{},{},{:.3},{:.1}\n",
-                agent.steps(),
+                st.env_steps,
                 st.episodes,
                 score.0,
                 score.1,
@@ -180,8 +193,8 @@ pub fn train(a: &TrainArgs, algo: Algo) -> Result<(), (i32, String)> {
             )
             .map_err(fail)?;
         }
-        if agent.steps() >= st.next_checkpoint {
-            st.next_checkpoint = (agent.steps() / every_ckpt + 1) * every_ckpt;
+        if st.env_steps >= st.next_checkpoint {
+            st.next_checkpoint = (st.env_steps / every_ckpt + 1) * every_ckpt;
             let user = serde_json::to_value(&st).expect("loop state serialises");
             agent.save_checkpoint(&ckpt, user).map_err(|e| fail(e.to_string()))?;
         }
@@ -189,13 +202,14 @@ pub fn train(a: &TrainArgs, algo: Algo) -> Result<(), (i32, String)> {
     bar.finish();
     let user = serde_json::to_value(&st).expect("loop state serialises");
     agent.save_checkpoint(&ckpt, user).map_err(|e| fail(e.to_string()))?;
-    let pol = BoxPolicy::new(agent.policy(), low.clone(), high.clone(), name);
+    let pol = BoxPolicy::new(agent.policy(), low.clone(), high.clone(), name).with_action_repeat(repeat);
     pol.save(&last_file, provenance(&agent, &st)).map_err(|e| fail(e.to_string()))?;
     if st.best.is_none() {
         pol.save(&best_file, provenance(&agent, &st)).map_err(|e| fail(e.to_string()))?;
     }
     eprintln!(
-        "{} steps, {} episodes, {} updates in {:.1} s; best held-out {:?}; policy in {} (gnc eval --controller {name} --policy {})",
+        "{} steps ({} decisions), {} episodes, {} updates in {:.1} s; best held-out {:?}; policy in {} (gnc eval --controller {name} --policy {})",
+        st.env_steps,
         agent.steps(),
         st.episodes,
         agent.updates(),

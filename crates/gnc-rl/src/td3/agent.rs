@@ -153,6 +153,12 @@ impl Agent {
         f64::from(q[0])
     }
 
+    /// The target actor (the Polyak average of the actor's recent parameters) as a policy: a
+    /// smoother candidate than the actor itself, whose checkpoints swing.
+    pub fn target_policy(&self) -> super::Policy {
+        super::Policy { actor: self.actor.clone(), params: self.pa_target.clone(), norm: self.norm.frozen() }
+    }
+
     /// At an episode start (resets the OU process).
     pub fn start_episode(&mut self) {
         self.noise.reset();

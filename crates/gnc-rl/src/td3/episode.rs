@@ -10,7 +10,7 @@ use gnc::env::{FromSlice, SliceEnv};
 pub struct EpisodeFigures {
     /// Sum of rewards.
     pub episode_return: f64,
-    /// Steps.
+    /// Environment steps.
     pub steps: u64,
     /// Ended in a terminal state (not cut off).
     pub terminated: bool,
@@ -38,14 +38,26 @@ pub fn train_episode<E: SliceEnv>(
     let mut a = vec![0.0f32; agent.n_act];
     let mut u = vec![0.0f64; agent.n_act];
     let mut fig = EpisodeFigures::default();
+    let repeat = agent.settings().action_repeat;
     loop {
         agent.act(&obs, true, &mut a);
         to_box(&a, low, high, &mut u);
-        let st = env.step(&E::Act::from_slice(&u)).map_err(env_err)?;
-        let next = st.obs.as_ref();
-        agent.observe(&obs, &a, st.reward, next, st.terminated);
-        fig.episode_return += st.reward;
+        let act = E::Act::from_slice(&u);
+        let mut reward = 0.0;
+        let mut st = env.step(&act).map_err(env_err)?;
+        reward += st.reward;
         fig.steps += 1;
+        for _ in 1..repeat {
+            if st.terminated || st.truncated {
+                break;
+            }
+            st = env.step(&act).map_err(env_err)?;
+            reward += st.reward;
+            fig.steps += 1;
+        }
+        let next = st.obs.as_ref();
+        agent.observe(&obs, &a, reward, next, st.terminated);
+        fig.episode_return += reward;
         for _ in 0..agent.updates_due() {
             let s = agent.update();
             if !(s.critic_loss.is_finite() && s.actor_loss.is_none_or(f64::is_finite)) {
@@ -86,7 +98,10 @@ pub fn eval_episode<E: SliceEnv>(
     let mut u = vec![0.0f64; policy.low.len()];
     let mut fig = EpisodeFigures::default();
     loop {
-        policy.act(&obs, &mut u);
+        // A new action every `action_repeat` steps, held in between.
+        if fig.steps % u64::from(policy.action_repeat) == 0 {
+            policy.act(&obs, &mut u);
+        }
         let st = env.step(&E::Act::from_slice(&u)).map_err(env_err)?;
         fig.episode_return += st.reward;
         fig.steps += 1;

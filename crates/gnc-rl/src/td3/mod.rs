@@ -64,9 +64,16 @@ struct PolicyFile {
     low: Vec<f64>,
     /// Upper bounds.
     high: Vec<f64>,
+    /// Environment steps each action is held for.
+    #[serde(default = "one")]
+    action_repeat: u32,
     /// Free-form provenance (command, seed, steps).
     provenance: serde_json::Value,
     policy: Policy,
+}
+
+fn one() -> u32 {
+    1
 }
 
 const POLICY_FORMAT: &str = "gnc-rl/actor-policy/1";
@@ -82,6 +89,8 @@ pub struct BoxPolicy {
     pub high: Vec<f64>,
     /// Which method trained it (`ddpg` or `td3`).
     pub algo: String,
+    /// Environment steps each action is held for (what it was trained with).
+    pub action_repeat: u32,
     scratch: (Vec<f32>, Vec<f32>),
     s: Vec<f32>,
     a: Vec<f32>,
@@ -96,10 +105,16 @@ impl BoxPolicy {
             low,
             high,
             algo: algo.into(),
+            action_repeat: 1,
             scratch: Default::default(),
             s: vec![0.0; no],
             a: vec![0.0; na],
         }
+    }
+    /// Hold each action for `k` environment steps (as the agent was trained).
+    pub fn with_action_repeat(mut self, k: u32) -> Self {
+        self.action_repeat = k.max(1);
+        self
     }
     /// The action at `obs`, in the environment's units.
     pub fn act(&mut self, obs: &[f64], out: &mut [f64]) {
@@ -118,6 +133,7 @@ impl BoxPolicy {
             algo: self.algo.clone(),
             low: self.low.clone(),
             high: self.high.clone(),
+            action_repeat: self.action_repeat,
             provenance,
             policy: self.policy.clone(),
         };
@@ -155,7 +171,10 @@ impl BoxPolicy {
         if p.params.iter().any(|v| !v.is_finite()) || f.low.iter().chain(&f.high).any(|v| !v.is_finite()) {
             return Err("non-finite parameters or action bounds".into());
         }
-        Ok(Self::new(f.policy, f.low, f.high, &f.algo))
+        if f.action_repeat == 0 {
+            return Err("action_repeat 0 (must be ≥ 1)".into());
+        }
+        Ok(Self::new(f.policy, f.low, f.high, &f.algo).with_action_repeat(f.action_repeat))
     }
 }
 

@@ -54,8 +54,12 @@ pub struct AgentSettings {
     pub random_steps: u64,
     /// Steps before the first gradient step.
     pub learning_starts: u64,
-    /// Gradient steps per environment step.
+    /// Gradient steps per decision.
     pub updates_per_step: u32,
+    /// Environment steps each action is held for (a decision every this many steps; the
+    /// transition's reward is the sum over them and γ applies per decision). At 60 Hz and
+    /// γ = 0.99 a decision per step looks ~1.7 s ahead, too short to see a landing.
+    pub action_repeat: u32,
     /// Exploration noise (normalised action units).
     pub noise: NoiseKind,
     /// TD3: standard deviation of the target policy smoothing noise (normalised units).
@@ -94,6 +98,7 @@ impl Default for AgentSettings {
             random_steps: 10_000,
             learning_starts: 5_000,
             updates_per_step: 1,
+            action_repeat: 1,
             noise: NoiseKind::Gaussian { sigma: 0.1 },
             policy_noise: 0.2,
             noise_clip: 0.5,
@@ -165,6 +170,9 @@ impl AgentSettings {
         }
         if self.updates_per_step == 0 {
             return bad("updates_per_step", "0".into(), "≥ 1");
+        }
+        if self.action_repeat == 0 {
+            return bad("action_repeat", "0".into(), "≥ 1");
         }
         if self.policy_delay == 0 {
             return bad("policy_delay", "0".into(), "≥ 1");

@@ -1,5 +1,5 @@
 //! `gnc train qlearn [--episodes N] [--minutes M] [--seed S] [--out DIR] [--resume]
-//! [--preset thesis|physical] [--fine] [--features thesis|quadratic] [--config FILE.toml]`: train a landing policy on starts
+//! [--preset thesis|physical] [--fine] [--features thesis|quadratic|tiles] [--config FILE.toml]`: train a landing policy on starts
 //! drawn over the thesis envelope (`gnc_rocket::cases::training_case`, never an evaluation
 //! case), with a progress bar (mean return and landed fraction of the last 100 episodes), a
 //! checkpoint every `--checkpoint-every` episodes written atomically (and a line of those figures
@@ -10,7 +10,7 @@
 //! With `--episodes` a run is reproducible from its seed; `--minutes` stops on the clock (the
 //! episode count then depends on the machine).
 
-use crate::learned::{rocket_actions, rocket_features};
+use crate::learned::rocket_features;
 use gnc_rl::qlearn::{QLearner, QSettings};
 use gnc_rocket::cases::{MAX_STEPS, training_case};
 use gnc_rocket::env::{EnvConfig, ObservationMode, RocketEnv, TimeLimit};
@@ -46,7 +46,9 @@ pub struct TrainArgs {
     /// The thesis's fine action set (120 actions) instead of the coarse one (30).
     #[arg(long)]
     pub fine: bool,
-    /// Feature map: thesis (its 20 hand-made features) or quadratic ([1, s] ⊗ [1, a, a²]).
+    /// Feature map: thesis (its 20 hand-made features), quadratic ([1, s] ⊗ [1, a, a²]), tiles
+    /// (tile coding with its own action grid; --fine does not apply) or tiles:FILE.toml (a tile
+    /// layout, see `learned::RocketTileSpec`).
     #[arg(long, default_value = "thesis")]
     pub features: String,
     /// Learning settings: a TOML file of `gnc_rl::qlearn::QSettings` fields (the seed comes
@@ -104,7 +106,8 @@ fn train(a: &TrainArgs) -> Result<(), (i32, String)> {
         QLearner::load(f, &file).map_err(|e| (1, e.to_string()))?
     } else {
         let f = rocket_features(&a.features, &cfg.vehicle).map_err(bad)?;
-        QLearner::new(f, rocket_actions(a.fine), settings(a).map_err(bad)?).map_err(|e| bad(e.to_string()))?
+        let actions = f.actions(a.fine);
+        QLearner::new(f, actions, settings(a).map_err(bad)?).map_err(|e| bad(e.to_string()))?
     };
     std::fs::create_dir_all(&a.out).map_err(|e| (1, format!("{}: {e}", a.out.display())))?;
     let mut env = TimeLimit::new(RocketEnv::new(cfg).map_err(|e| bad(e.to_string()))?, MAX_STEPS);

@@ -1,24 +1,163 @@
 //! The learned landing policies, wired between `gnc-rl` (which knows no rocket) and
 //! `gnc-rocket` (which knows no learner): the rocket's Q-learning features as a `gnc-rl` feature
 //! map, and a saved policy as an external controller for `gnc eval`.
+//!
+//! # Tile coding of the thesis observation (`--features tiles`)
+//!
+//! [`RocketTiles`] lays [`TileCoding`] groups over named components of the thesis observation
+//! s = [x_n, z_n, ẋ_n, ż_n, θ, θ̇_n, c₊, c₋] (`gnc_rocket::verdict`) and carries its own action
+//! grid (main level, side level, nozzle °). `--features tiles` is [`RocketTiles::default`];
+//! `--features tiles:FILE.toml` reads another layout. The saved policy names the whole layout
+//! (`rocket-tiles:` and its JSON), so `gnc eval` rebuilds the map from the file alone.
 
-use gnc_rl::features::{ActionSet, FeatureMap, QuadraticActionFeatures};
+use gnc_rl::features::{
+    ActionSet, FeatureMap, QuadraticActionFeatures, SparseFeatures, TileCoding, TileGroup,
+};
 use gnc_rl::qlearn::{QLearner, saved_feature_map};
 use gnc_rocket::eval::ExternalController;
 use gnc_rocket::learning::{FnController, THESIS_Q_FEATURES, ThesisQFeatures, thesis_action_levels};
 use gnc_rocket::params::VehicleParams;
+use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
+/// The names of the thesis observation's components, in order (the `dims` of a
+/// [`RocketTileGroup`]).
+pub const THESIS_OBS_NAMES: [&str; 8] = ["x", "z", "vx", "vz", "theta", "omega", "c_plus", "c_minus"];
+
+/// One group of offset tilings over named thesis-observation components ([`TileGroup`] with
+/// names): ranges in the observation's normalised units — x_n = x/(W/2), z_n ≈ height above the
+/// deck/(W/2), ẋ_n = ẋ·(W/2)/60, ż_n = ż·(H/2)/60 (W = 33 m, H = 26 m: 1 is 16.5 m, 3.64 m/s,
+/// 4.62 m/s), θ in rad, θ̇_n = θ̇/3 (rad/s), contacts 0/1.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RocketTileGroup {
+    /// Components tiled, from [`THESIS_OBS_NAMES`].
+    pub dims: Vec<String>,
+    /// Lower edge per component (normalised units).
+    pub low: Vec<f64>,
+    /// Upper edge per component (normalised units).
+    pub high: Vec<f64>,
+    /// Tiles across the range per component.
+    pub tiles: Vec<usize>,
+    /// Offset tilings.
+    pub tilings: usize,
+}
+
+/// A tile-coding layout for the rocket: its action grid and its tile groups (module docs).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RocketTileSpec {
+    /// Main-engine commands (in [0, 1]; thesis preset: 0 is off, a > 0 gives
+    /// 0.3·(1 + a) of the engine's 864.8 N, so 0⁺ already gives 259 N).
+    pub main: Vec<f64>,
+    /// Side-thruster commands (in [−1, 1]; |a| < 0.5 is off).
+    pub side: Vec<f64>,
+    /// Nozzle angles, degrees (counter-clockwise; the gimbal stops at ±15°).
+    pub nozzle_deg: Vec<f64>,
+    /// The tile groups.
+    pub groups: Vec<RocketTileGroup>,
+}
+
+impl Default for RocketTileSpec {
+    /// The tuned layout (see `policies/README.md`).
+    fn default() -> Self {
+        let g = |dims: &[&str], low: &[f64], high: &[f64], tiles: &[usize], tilings: usize| RocketTileGroup {
+            dims: dims.iter().map(|d| d.to_string()).collect(),
+            low: low.to_vec(),
+            high: high.to_vec(),
+            tiles: tiles.to_vec(),
+            tilings,
+        };
+        Self {
+            main: vec![0.0, 0.15, 0.55, 1.0],
+            side: vec![-1.0, 0.0, 1.0],
+            nozzle_deg: vec![-6.0, 0.0, 6.0],
+            groups: vec![
+                g(&["z", "vz"], &[0.0, -4.5], &[1.3, 0.5], &[8, 10], 8),
+                g(&["x", "vx"], &[-0.5, -1.2], &[0.5, 1.2], &[8, 8], 8),
+                g(&["theta", "omega"], &[-0.35, -0.5], &[0.35, 0.5], &[8, 8], 8),
+                g(&["vx", "theta", "omega"], &[-1.2, -0.35, -0.5], &[1.2, 0.35, 0.5], &[6, 6, 6], 8),
+                g(&["x", "z", "vz"], &[-0.5, 0.0, -4.5], &[0.5, 1.3, 0.5], &[6, 6, 6], 8),
+            ],
+        }
+    }
+}
+
+/// Tile coding of the thesis observation with its own action grid ([`RocketTileSpec`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct RocketTiles {
+    spec: RocketTileSpec,
+    coding: TileCoding,
+    actions: ActionSet,
+}
+
+impl RocketTiles {
+    /// The map of layout `spec`.
+    ///
+    /// # Errors
+    /// An unknown component name, an empty or non-finite action level, or an invalid group
+    /// (see [`TileCoding::new`]).
+    pub fn new(spec: RocketTileSpec) -> Result<Self, String> {
+        let levels =
+            [spec.main.clone(), spec.side.clone(), spec.nozzle_deg.iter().map(|d| d.to_radians()).collect()];
+        let actions = ActionSet::grid(&levels).map_err(|e| format!("tiles: {e}"))?;
+        let groups = spec
+            .groups
+            .iter()
+            .map(|g| {
+                let dims = g
+                    .dims
+                    .iter()
+                    .map(|d| {
+                        THESIS_OBS_NAMES.iter().position(|n| n == d).ok_or_else(|| {
+                            format!("tiles: component {d:?} is not one of {}", THESIS_OBS_NAMES.join(", "))
+                        })
+                    })
+                    .collect::<Result<Vec<_>, _>>()?;
+                Ok(TileGroup {
+                    dims,
+                    low: g.low.clone(),
+                    high: g.high.clone(),
+                    tiles: g.tiles.clone(),
+                    tilings: g.tilings,
+                })
+            })
+            .collect::<Result<Vec<_>, String>>()?;
+        let coding = TileCoding::new(groups, actions.len()).map_err(|e| format!("tiles: {e}"))?;
+        Ok(Self { spec, coding, actions })
+    }
+
+    /// The map a saved name (`rocket-tiles:` and the layout's JSON) stands for, if it is one.
+    fn from_name(name: &str) -> Option<Result<Self, String>> {
+        let json = name.strip_prefix(TILES_PREFIX)?;
+        Some(serde_json::from_str(json).map_err(|e| format!("tile layout: {e}")).and_then(Self::new))
+    }
+}
+
+const TILES_PREFIX: &str = "rocket-tiles:";
+
 /// The rocket's Q-learning feature maps as `gnc-rl` feature maps: the thesis's
-/// ([`ThesisQFeatures`]) or products of the thesis observation with a quadratic action basis
-/// ([`QuadraticActionFeatures`]).
+/// ([`ThesisQFeatures`]), products of the thesis observation with a quadratic action basis
+/// ([`QuadraticActionFeatures`]), or tile coding ([`RocketTiles`]).
 #[derive(Clone, Debug, PartialEq)]
 pub enum RocketFeatures {
     /// The thesis's 20 hand-made features.
     Thesis(ThesisQFeatures),
     /// [1, s] ⊗ [1, a, a²] over the 8 observation values and the 3 action components.
     Quadratic(QuadraticActionFeatures),
+    /// Tile coding with one weight per tile and action, over its own action grid.
+    Tiles(RocketTiles),
+}
+
+impl RocketFeatures {
+    /// The action set to learn over: the tile layout's grid, else the thesis's fine or coarse set.
+    pub fn actions(&self, fine: bool) -> ActionSet {
+        match self {
+            Self::Tiles(t) => t.actions.clone(),
+            _ => rocket_actions(fine),
+        }
+    }
 }
 
 impl FeatureMap for RocketFeatures {
@@ -26,31 +165,74 @@ impl FeatureMap for RocketFeatures {
         match self {
             Self::Thesis(_) => THESIS_Q_FEATURES,
             Self::Quadratic(q) => q.dim(),
+            Self::Tiles(t) => t.coding.dim(),
         }
     }
     fn features(&self, obs: &[f64], index: usize, a: &[f64], out: &mut [f64]) {
         match self {
             Self::Thesis(f) => f.write(obs, a, out),
             Self::Quadratic(q) => q.features(obs, index, a, out),
+            Self::Tiles(t) => t.coding.features(obs, index, a, out),
+        }
+    }
+    fn is_sparse(&self) -> bool {
+        matches!(self, Self::Tiles(_))
+    }
+    fn sparse_features(&self, obs: &[f64], actions: &ActionSet, out: &mut SparseFeatures) {
+        match self {
+            Self::Tiles(t) => t.coding.sparse_features(obs, actions, out),
+            // The trait's dense fallback (the learner does not ask: these maps are dense).
+            Self::Thesis(_) | Self::Quadratic(_) => {
+                Dense(self).sparse_features(obs, actions, out);
+            }
         }
     }
     fn name(&self) -> String {
         match self {
             Self::Thesis(_) => format!("rocket-thesis-q:{THESIS_Q_FEATURES}"),
             Self::Quadratic(q) => q.name(),
+            Self::Tiles(t) => {
+                format!("{TILES_PREFIX}{}", serde_json::to_string(&t.spec).expect("a tile layout serialises"))
+            }
         }
     }
 }
 
-/// The feature map `name` (`thesis` or `quadratic`) for the vehicle `vp`.
+/// A feature map seen through its dense methods only (for the trait's default sparse list).
+struct Dense<'a>(&'a RocketFeatures);
+
+impl FeatureMap for Dense<'_> {
+    fn dim(&self) -> usize {
+        self.0.dim()
+    }
+    fn features(&self, obs: &[f64], index: usize, a: &[f64], out: &mut [f64]) {
+        self.0.features(obs, index, a, out);
+    }
+    fn name(&self) -> String {
+        self.0.name()
+    }
+}
+
+/// The feature map `name` for the vehicle `vp`: `thesis`, `quadratic`, `tiles` (the default
+/// [`RocketTileSpec`]) or `tiles:FILE.toml` (a layout read from a TOML file).
 ///
 /// # Errors
-/// Any other name.
+/// Any other name, or an unreadable or invalid layout file.
 pub fn rocket_features(name: &str, vp: &VehicleParams) -> Result<RocketFeatures, String> {
     match name {
         "thesis" => Ok(RocketFeatures::Thesis(ThesisQFeatures::new(vp))),
         "quadratic" => Ok(RocketFeatures::Quadratic(QuadraticActionFeatures::new(8, 3))),
-        _ => Err(format!("--features: {name:?} is not one of thesis, quadratic")),
+        "tiles" => RocketTiles::new(RocketTileSpec::default()).map(RocketFeatures::Tiles),
+        _ => match name.strip_prefix("tiles:") {
+            Some(file) => {
+                let text = std::fs::read_to_string(file).map_err(|e| format!("--features: {file}: {e}"))?;
+                let spec = toml::from_str(&text).map_err(|e| format!("--features: {file}: {e}"))?;
+                RocketTiles::new(spec).map(RocketFeatures::Tiles)
+            }
+            None => {
+                Err(format!("--features: {name:?} is not one of thesis, quadratic, tiles, tiles:FILE.toml"))
+            }
+        },
     }
 }
 
@@ -71,23 +253,34 @@ pub fn policy_file(path: &Path, algo: &str) -> PathBuf {
 pub fn qlearn_controller(path: &Path) -> Result<ExternalController, String> {
     let file = policy_file(path, "qlearn");
     let vp = VehicleParams::default();
-    // The file names the feature map it was trained with.
+    // The file names the feature map it was trained with (a tile layout in full).
     let stored = saved_feature_map(&file).map_err(|e| e.to_string())?;
-    let features = ["thesis", "quadratic"]
-        .into_iter()
-        .map(|n| rocket_features(n, &vp))
-        .collect::<Result<Vec<_>, _>>()?
-        .into_iter()
-        .find(|f| f.name() == stored)
-        .ok_or_else(|| format!("{}: feature map {stored:?} is not one of the rocket's", file.display()))?;
+    let features = match RocketTiles::from_name(&stored) {
+        Some(t) => RocketFeatures::Tiles(t.map_err(|e| format!("{}: {e}", file.display()))?),
+        None => ["thesis", "quadratic"]
+            .into_iter()
+            .map(|n| rocket_features(n, &vp))
+            .collect::<Result<Vec<_>, _>>()?
+            .into_iter()
+            .find(|f| f.name() == stored)
+            .ok_or_else(|| {
+                format!("{}: feature map {stored:?} is not one of the rocket's", file.display())
+            })?,
+    };
     let q = QLearner::load(features, &file).map_err(|e| e.to_string())?;
     let q = Arc::new(q);
     Ok(ExternalController {
         name: "qlearn".into(),
         build: Arc::new(move |_cfg| {
             let mut q = (*q).clone();
+            // A decision holds its action for action_repeat steps, as in training (one controller
+            // per case, so the count starts with the episode).
+            let (repeat, mut held, mut i) = (q.action_repeat(), 0, 0);
             Ok(Box::new(FnController::new("qlearn", move |obs: &[f64; 8]| {
-                let i = q.greedy(obs);
+                if held == 0 {
+                    i = q.greedy(obs);
+                }
+                held = (held + 1) % repeat;
                 let a = q.actions().get(i);
                 [a[0], a[1], a[2]]
             })))

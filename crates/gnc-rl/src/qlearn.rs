@@ -9,8 +9,18 @@
 //! with no bootstrap from a terminal state (a truncated episode — a time limit — still
 //! bootstraps: the state was not terminal). ε decays by a factor per episode down to a floor.
 //!
+//! With `action_repeat` k > 1 (frame skipping, as Mnih et al.'s DQN) a decision holds its action
+//! for k environment steps (fewer if the episode ends first): r is the sum of their rewards and
+//! γ is per decision, so credit travels k times faster in time; a policy run elsewhere must
+//! hold each greedy action for k steps too ([`QLearner::action_repeat`]).
+//!
 //! Exploration draws come from a stream derived from the seed and the episode number, so a run
 //! resumed from a saved file continues exactly as the uninterrupted one would.
+//!
+//! A sparse feature map ([`FeatureMap::is_sparse`], e.g. [`TileCoding`](crate::features::TileCoding))
+//! is evaluated through its nonzero features: a step costs O(nonzeros × actions), not
+//! O(dim × actions), and its weights are saved as the nonzero ones only. The sparse path gives
+//! the same Q values and updates as the dense one (the products it skips are zeros).
 //!
 //! Differences from the thesis code, on purpose: its random action never picks the last action
 //! of the set (`randint(0, n − 1)` excludes n − 1), and it bootstraps from terminal states; both
@@ -18,7 +28,7 @@
 //! episode, weights drawn uniformly in ±10.
 
 use crate::RlError;
-use crate::features::{ActionSet, FeatureMap};
+use crate::features::{ActionSet, FeatureMap, SparseFeatures};
 use gnc::config::{InvalidField, check};
 use gnc::env::{FromSlice, SliceEnv};
 use rand::Rng as _;
@@ -43,6 +53,9 @@ pub struct QSettings {
     /// Clip |δ| to this (> 0; default none). Large features make plain TD(0) with linear
     /// approximation diverge; a clip bounds each update.
     pub td_clip: Option<f64>,
+    /// Environment steps each decision's action is held for (≥ 1; default 1: a decision every
+    /// step). γ is per decision.
+    pub action_repeat: u32,
     /// Seed of the initial weights and of the exploration.
     pub seed: u64,
 }
@@ -57,6 +70,7 @@ impl Default for QSettings {
             epsilon_min: 0.0,
             init_weight_bound: 10.0,
             td_clip: None,
+            action_repeat: 1,
             seed: 0,
         }
     }
@@ -78,7 +92,8 @@ impl QSettings {
         let b = self.init_weight_bound;
         check(b.is_finite() && b >= 0.0, "init_weight_bound", b, "a number >= 0")?;
         let c = self.td_clip.unwrap_or(1.0);
-        check(c.is_finite() && c > 0.0, "td_clip", c, "a number > 0")
+        check(c.is_finite() && c > 0.0, "td_clip", c, "a number > 0")?;
+        check(self.action_repeat >= 1, "action_repeat", self.action_repeat, "at least 1")
     }
 }
 
@@ -104,10 +119,14 @@ pub struct QLearner<F> {
     w: Vec<f64>,
     epsilon: f64,
     episodes: u64,
-    // Scratch: φ(s, a) for every action of the current state, and of the action taken (no
-    // allocation per step).
+    // The map is evaluated through its nonzero features (FeatureMap::is_sparse).
+    sparse: bool,
+    // Scratch (no allocation per step): φ(s, a) for every action of the current state, and of
+    // the action taken — dense (phi, phi_sa) or sparse (sf, sf_sa) as the map is.
     phi: Vec<f64>,
     phi_sa: Vec<f64>,
+    sf: SparseFeatures,
+    sf_sa: Vec<(usize, f64)>,
 }
 
 impl<F: FeatureMap> QLearner<F> {
@@ -122,7 +141,11 @@ impl<F: FeatureMap> QLearner<F> {
         let mut rng = gnc::rng::stream(settings.seed, "qlearn-init");
         let b = settings.init_weight_bound;
         let w = (0..d).map(|_| if b > 0.0 { rng.random_range(-b..=b) } else { 0.0 }).collect();
-        let phi = vec![0.0; d * actions.len()];
+        let sparse = features.is_sparse();
+        // The dense scratch is d × actions values: not allocated for a sparse map (whose d may be
+        // large).
+        let (phi, phi_sa) =
+            if sparse { (vec![], vec![]) } else { (vec![0.0; d * actions.len()], vec![0.0; d]) };
         Ok(Self {
             epsilon: settings.epsilon,
             features,
@@ -130,8 +153,11 @@ impl<F: FeatureMap> QLearner<F> {
             settings,
             w,
             episodes: 0,
+            sparse,
             phi,
-            phi_sa: vec![0.0; d],
+            phi_sa,
+            sf: SparseFeatures::new(),
+            sf_sa: vec![],
         })
     }
 
@@ -155,8 +181,30 @@ impl<F: FeatureMap> QLearner<F> {
         self.epsilon
     }
 
+    /// Environment steps a decision holds its action for (`QSettings::action_repeat`): a greedy
+    /// policy run outside [`QLearner::run_greedy`] must hold each action this long.
+    pub fn action_repeat(&self) -> u32 {
+        self.settings.action_repeat
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &QSettings {
+        &self.settings
+    }
+
     /// Fill the scratch with φ(obs, a) for every action; return the Q values' argmax and max.
     fn evaluate_all(&mut self, obs: &[f64]) -> (usize, f64) {
+        if self.sparse {
+            self.features.sparse_features(obs, &self.actions, &mut self.sf);
+            let (mut best, mut qmax) = (0, f64::NEG_INFINITY);
+            for i in 0..self.actions.len() {
+                let q = sparse_dot(self.sf.action(i), &self.w);
+                if q > qmax {
+                    (best, qmax) = (i, q);
+                }
+            }
+            return (best, qmax);
+        }
         let d = self.w.len();
         let (mut best, mut qmax) = (0, f64::NEG_INFINITY);
         for (i, a) in self.actions.iter().enumerate() {
@@ -173,6 +221,9 @@ impl<F: FeatureMap> QLearner<F> {
     /// Q(obs, a) for every action.
     pub fn q_values(&mut self, obs: &[f64]) -> Vec<f64> {
         self.evaluate_all(obs);
+        if self.sparse {
+            return (0..self.actions.len()).map(|i| sparse_dot(self.sf.action(i), &self.w)).collect();
+        }
         let d = self.w.len();
         (0..self.actions.len())
             .map(|i| self.phi[i * d..(i + 1) * d].iter().zip(&self.w).map(|(p, w)| p * w).sum())
@@ -213,18 +264,33 @@ impl<F: FeatureMap> QLearner<F> {
             } else {
                 greedy
             };
-            self.phi_sa.copy_from_slice(&self.phi[i * d..(i + 1) * d]);
-            let q_sa: f64 = self.phi_sa.iter().zip(&self.w).map(|(p, w)| p * w).sum();
+            let q_sa = if self.sparse {
+                self.sf_sa.clear();
+                self.sf_sa.extend_from_slice(self.sf.action(i));
+                sparse_dot(&self.sf_sa, &self.w)
+            } else {
+                self.phi_sa.copy_from_slice(&self.phi[i * d..(i + 1) * d]);
+                self.phi_sa.iter().zip(&self.w).map(|(p, w)| p * w).sum()
+            };
             let st = self.take_step(env, i, &mut obs, &mut stats)?;
             let (next_greedy, q_next) = self.evaluate_all(&obs);
             let target = st.reward + if st.terminated { 0.0 } else { self.settings.gamma * q_next };
             let clip = self.settings.td_clip.unwrap_or(f64::INFINITY);
             let delta = (target - q_sa).clamp(-clip, clip);
             let step = self.settings.alpha * delta;
-            for (w, p) in self.w.iter_mut().zip(&self.phi_sa) {
-                *w += step * p;
-            }
-            if !step.is_finite() || self.w.iter().any(|w| !w.is_finite()) {
+            let finite = if self.sparse {
+                // Only the active weights move: only they need checking.
+                for &(j, p) in &self.sf_sa {
+                    self.w[j] += step * p;
+                }
+                self.sf_sa.iter().all(|&(j, _)| self.w[j].is_finite())
+            } else {
+                for (w, p) in self.w.iter_mut().zip(&self.phi_sa) {
+                    *w += step * p;
+                }
+                self.w.iter().all(|w| w.is_finite())
+            };
+            if !step.is_finite() || !finite {
                 return Err(InvalidField::new(
                     "weights",
                     format!("non-finite at episode {} step {}", self.episodes, stats.steps),
@@ -243,7 +309,9 @@ impl<F: FeatureMap> QLearner<F> {
         }
     }
 
-    /// Step `env` with action `i`; add to the episode's figures; the new observation into `obs`.
+    /// Step `env` with action `i`, `action_repeat` times or until the episode ends; add to the
+    /// episode's figures; the new observation into `obs`. The step returned is the last one with
+    /// the sum of the rewards.
     fn take_step<E>(
         &self,
         env: &mut E,
@@ -254,9 +322,21 @@ impl<F: FeatureMap> QLearner<F> {
     where
         E: SliceEnv,
     {
-        let st = env.step(&E::Act::from_slice(self.actions.get(i))).map_err(|e| RlError::Env(Box::new(e)))?;
-        stats.episode_return += st.reward;
-        stats.steps += 1;
+        let act = E::Act::from_slice(self.actions.get(i));
+        let mut reward = 0.0;
+        let mut k = 0;
+        let mut st = loop {
+            let st = env.step(&act).map_err(|e| RlError::Env(Box::new(e)))?;
+            stats.episode_return += st.reward;
+            stats.steps += 1;
+            // The first reward as is (a one-step decision's reward bit for bit).
+            reward = if k == 0 { st.reward } else { reward + st.reward };
+            k += 1;
+            if st.terminated || st.truncated || k >= self.settings.action_repeat {
+                break st;
+            }
+        };
+        st.reward = reward;
         obs.clear();
         obs.extend_from_slice(st.obs.as_ref());
         Ok(st)
@@ -289,17 +369,28 @@ impl<F: FeatureMap> QLearner<F> {
         }
     }
 
-    /// Write the learner to `path` as JSON, atomically (a temporary file renamed over it).
+    /// Write the learner to `path` as JSON, atomically (a temporary file renamed over it). A
+    /// sparse map's weights are written as the nonzero ones (`nonzero_weights`: [index, value]
+    /// pairs, with `dim`), a dense map's as the full list (`weights`).
     ///
     /// # Errors
     /// The file cannot be written.
     pub fn save(&self, path: &std::path::Path) -> Result<(), RlError> {
+        let (format, weights, nonzero_weights, dim) = if self.sparse {
+            // Exact zeros (never-visited tiles, with zero initial weights) are left out.
+            let nz = self.w.iter().enumerate().filter(|(_, w)| **w != 0.0).map(|(j, w)| (j, *w)).collect();
+            (FORMAT_SPARSE, None, Some(nz), Some(self.w.len()))
+        } else {
+            (FORMAT, Some(self.w.clone()), None, None)
+        };
         let file = SavedQ {
-            format: FORMAT.into(),
+            format: format.into(),
             feature_map: self.features.name(),
             actions: self.actions.clone(),
             settings: self.settings.clone(),
-            weights: self.w.clone(),
+            weights,
+            dim,
+            nonzero_weights,
             epsilon: self.epsilon,
             episodes: self.episodes,
         };
@@ -320,24 +411,45 @@ impl<F: FeatureMap> QLearner<F> {
         let f: SavedQ = serde_json::from_str(&text)
             .map_err(|e| RlError::Format { path: p.clone(), msg: e.to_string() })?;
         let bad = |msg: String| RlError::Format { path: p.clone(), msg };
-        if f.format != FORMAT {
-            return Err(bad(format!("format {:?}, expected {FORMAT:?}", f.format)));
-        }
-        if f.feature_map != features.name() || f.weights.len() != features.dim() {
+        let weights = match (f.format.as_str(), f.weights, f.dim, f.nonzero_weights) {
+            (FORMAT, Some(w), None, None) => w,
+            (FORMAT_SPARSE, None, Some(dim), Some(nz)) => {
+                if dim != features.dim() {
+                    return Err(bad(format!(
+                        "written for feature map {:?} with {dim} weights, not {:?} with {}",
+                        f.feature_map,
+                        features.name(),
+                        features.dim()
+                    )));
+                }
+                let mut w = vec![0.0; dim];
+                for (j, v) in nz {
+                    *w.get_mut(j).ok_or_else(|| bad(format!("weight index {j} beyond dim {dim}")))? = v;
+                }
+                w
+            }
+            (FORMAT | FORMAT_SPARSE, ..) => {
+                return Err(bad("weights: expected `weights`, or `dim` and `nonzero_weights`".into()));
+            }
+            (other, ..) => {
+                return Err(bad(format!("format {other:?}, expected {FORMAT:?} or {FORMAT_SPARSE:?}")));
+            }
+        };
+        if f.feature_map != features.name() || weights.len() != features.dim() {
             return Err(bad(format!(
                 "written for feature map {:?} with {} weights, not {:?} with {}",
                 f.feature_map,
-                f.weights.len(),
+                weights.len(),
                 features.name(),
                 features.dim()
             )));
         }
         f.settings.validate().map_err(|e| bad(e.to_string()))?;
-        if f.weights.iter().any(|w| !w.is_finite()) {
+        if weights.iter().any(|w| !w.is_finite()) {
             return Err(bad("non-finite weight".into()));
         }
         let mut q = Self::new(features, f.actions, f.settings).map_err(|e| bad(e.to_string()))?;
-        q.w = f.weights;
+        q.w = weights;
         q.epsilon = f.epsilon;
         q.episodes = f.episodes;
         Ok(q)
@@ -357,7 +469,15 @@ pub fn saved_feature_map(path: &std::path::Path) -> Result<String, RlError> {
     Ok(f.feature_map)
 }
 
+/// Σ value · w[index] over a sparse feature list (the dense dot product's order and products).
+fn sparse_dot(phi: &[(usize, f64)], w: &[f64]) -> f64 {
+    phi.iter().map(|&(j, p)| p * w[j]).sum()
+}
+
+/// A dense map's file: every weight in `weights`.
 const FORMAT: &str = "gnc-rl/linear-q/1";
+/// A sparse map's file: `dim` and the nonzero weights as [index, value] pairs.
+const FORMAT_SPARSE: &str = "gnc-rl/linear-q/2";
 
 #[derive(Serialize, Deserialize)]
 struct SavedQ {
@@ -365,7 +485,12 @@ struct SavedQ {
     feature_map: String,
     actions: ActionSet,
     settings: QSettings,
-    weights: Vec<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    weights: Option<Vec<f64>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    dim: Option<usize>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    nonzero_weights: Option<Vec<(usize, f64)>>,
     epsilon: f64,
     episodes: u64,
 }

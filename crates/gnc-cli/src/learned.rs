@@ -60,7 +60,21 @@ pub struct RocketTileSpec {
 }
 
 impl Default for RocketTileSpec {
-    /// The tuned layout (see `policies/README.md`).
+    /// The tuned layout (`policies/README.md`): 36 actions, 5 groups, 2184 tiles, 24 active.
+    ///
+    /// * Actions: main off, near hover (0.15: 298 N against a weight of about 300 N, 30.6 kg),
+    ///   0.55 (402 N) and full (519 N, +7 m/s² net: the 19 m/s cases need it), so the vehicle can
+    ///   fall, hover and brake (the thesis's levels 0.6–0.9 all climb, at +3.5 m/s² or more);
+    ///   side off or full each way; nozzle 0 or ±6° (about 0.4 rad/s² of pitch at full thrust,
+    ///   as much as a side thruster: three angles suffice).
+    /// * Groups, from the physics: (z, ż) decides the main level, finest (8 tilings) because a
+    ///   touchdown within ±2 m/s needs ż to about 0.3 m/s; (x, ẋ) the sideways guidance;
+    ///   (θ, θ̇) the attitude loop; (ẋ, θ, θ̇) couples them (tilting is how the vehicle
+    ///   accelerates sideways); (x, z, ż) lets the descent depend on being over the deck.
+    ///   Ranges cover the thesis envelope: x_n ±0.5 (±8.3 m), z_n 0–1.3 (the top end rule), ẋ_n
+    ///   ±1.2 (±4.4 m/s), ż_n −4.5–0.5 (−21–2 m/s), θ ±0.35 rad (±20°), θ̇_n ±0.5 (±1.5 rad/s).
+    ///   The 3-D groups and the pairs other than (z, ż) are coarse (4 tilings) to keep the
+    ///   policy file small (the weights of every visited tile and action are stored).
     fn default() -> Self {
         let g = |dims: &[&str], low: &[f64], high: &[f64], tiles: &[usize], tilings: usize| RocketTileGroup {
             dims: dims.iter().map(|d| d.to_string()).collect(),
@@ -75,10 +89,10 @@ impl Default for RocketTileSpec {
             nozzle_deg: vec![-6.0, 0.0, 6.0],
             groups: vec![
                 g(&["z", "vz"], &[0.0, -4.5], &[1.3, 0.5], &[8, 10], 8),
-                g(&["x", "vx"], &[-0.5, -1.2], &[0.5, 1.2], &[8, 8], 8),
-                g(&["theta", "omega"], &[-0.35, -0.5], &[0.35, 0.5], &[8, 8], 8),
-                g(&["vx", "theta", "omega"], &[-1.2, -0.35, -0.5], &[1.2, 0.35, 0.5], &[6, 6, 6], 8),
-                g(&["x", "z", "vz"], &[-0.5, 0.0, -4.5], &[0.5, 1.3, 0.5], &[6, 6, 6], 8),
+                g(&["x", "vx"], &[-0.5, -1.2], &[0.5, 1.2], &[6, 6], 4),
+                g(&["theta", "omega"], &[-0.35, -0.5], &[0.35, 0.5], &[6, 6], 4),
+                g(&["vx", "theta", "omega"], &[-1.2, -0.35, -0.5], &[1.2, 0.35, 0.5], &[4, 4, 4], 4),
+                g(&["x", "z", "vz"], &[-0.5, 0.0, -4.5], &[0.5, 1.3, 0.5], &[4, 4, 4], 4),
             ],
         }
     }

@@ -3,11 +3,11 @@
 //! Generic over any environment whose observations read as `&[f64]` and whose actions are
 //! built from `&[f64]` ([`gnc::env::FromSlice`]); it knows no vehicle.
 //!
-//! * [`features`]: feature maps φ(s, a) for linear function approximation, and discretised
-//!   action sets.
+//! * [`features`]: feature maps φ(s, a) for linear function approximation (dense ones, and
+//!   sparse tile coding with one weight per tile and action), and discretised action sets.
 //! * [`qlearn`]: Q-learning with linear function approximation, Q(s, a) = wᵀφ(s, a), ε-greedy
-//!   with exponential decay, off-policy TD(0) (the thesis's Main Algorithm 3); train, save, load,
-//!   evaluate.
+//!   with exponential decay, off-policy TD(0) (the thesis's Main Algorithm 3), optional action
+//!   repeat; a sparse path for sparse maps; train, save, load, evaluate.
 //!
 //! DDPG and TD3 come next (see the learning-controllers issue).
 //!

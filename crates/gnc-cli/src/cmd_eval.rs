@@ -13,11 +13,13 @@ use std::path::PathBuf;
 #[derive(Clone, Debug, PartialEq, Eq, clap::Args)]
 pub struct EvalArgs {
     /// The controller: pid (designed by root locus), thesis-pid (the thesis's gains), lqr, mpc,
-    /// or a learned policy: qlearn, td3, ddpg (with --policy).
+    /// or a learned policy: qlearn, td3 (the shipped policies, or --policy), ddpg (with
+    /// --policy).
     #[arg(long, default_value = "mpc")]
     pub controller: String,
     /// The learned policy: a file, or the folder `gnc train` wrote (`DIR/<controller>.json`);
-    /// td3 without it uses the policy shipped in the binary.
+    /// without it, td3 uses the policy built into the binary and qlearn the repository's
+    /// `crates/gnc-cli/policies/qlearn.json`.
     #[arg(long)]
     pub policy: Option<PathBuf>,
     /// The cases: `thesis` (the 24) or `dispersed:N[:SEED]` (N drawn over the thesis envelope).
@@ -56,8 +58,8 @@ fn parse(a: &EvalArgs) -> Result<EvalOptions, String> {
     };
     let (controller, external) = match a.controller.as_str() {
         "qlearn" => {
-            let p = a.policy.as_ref().ok_or("--controller qlearn needs --policy PATH (see gnc train)")?;
-            (ControllerKind::Mpc, Some(crate::learned::qlearn_controller(p)?))
+            let p = a.policy.clone().unwrap_or_else(crate::learned::shipped_qlearn);
+            (ControllerKind::Mpc, Some(crate::learned::qlearn_controller(&p)?))
         }
         algo @ ("td3" | "ddpg") => {
             let algo = if algo == "td3" { "td3" } else { "ddpg" };

@@ -302,6 +302,13 @@ pub fn qlearn_controller(path: &Path) -> Result<ExternalController, String> {
     })
 }
 
+/// The shipped Q-learning policy: `crates/gnc-cli/policies/qlearn.json` of the source tree the
+/// binary was built from (1.7 MB, read at run time; how it was trained is in
+/// `policies/README.md`).
+pub fn shipped_qlearn() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("policies/qlearn.json")
+}
+
 /// The TD3 policy shipped in the binary (`crates/gnc-cli/policies/td3.json`; how it was
 /// trained is in `policies/README.md`).
 pub const SHIPPED_TD3: &str = include_str!("../policies/td3.json");

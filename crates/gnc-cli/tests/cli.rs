@@ -261,7 +261,7 @@ fn train_qlearn_resumes_exactly_and_eval_reads_the_policy() {
     assert_eq!(v["controller"], "qlearn");
     assert_eq!(v["cases"].as_array().unwrap().len(), 2);
     for (args, needle) in [
-        (&["eval", "--controller", "qlearn"][..], "--policy"),
+        (&["eval", "--controller", "ddpg"][..], "--policy"),
         (&["eval", "--controller", "qlearn", "--policy", "missing"][..], "missing"),
         (&["train", "ddpg", "--episodes", "1"][..], "--steps"),
         (&["train", "sarsa", "--steps", "1"][..], "sarsa"),

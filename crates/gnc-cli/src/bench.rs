@@ -67,24 +67,27 @@ fn filled_agent(hidden: Vec<usize>, batch: usize) -> gnc_rl::td3::Agent {
 }
 
 /// The learners' figures: one TD3 gradient step (twin critics and the actor) at the anchor's
-/// size (256-256, batch 256) and at our default (128-128, batch 128), and training throughput
-/// on the rocket (environment steps per second of `gnc train td3` with its defaults).
+/// size (256-256, batch 256) and at the shipped policy's (64-64, batch 128), and training
+/// throughput on the rocket (environment steps per second of `gnc train td3` with
+/// `policies/td3.toml`, a decision and a gradient step every 4 environment steps).
 pub fn rl_figures(keep: &dyn Fn(&str) -> bool) -> Vec<Figure> {
     let mut out = Vec::new();
     if keep("rl.td3_update") {
         let mut a = filled_agent(vec![256, 256], 256);
         out.push(time_per_call("rl.td3_update", Unit::Us, 2.0, || a.update().critic_loss));
     }
-    if keep("rl.td3_update_default") {
-        let mut a = filled_agent(vec![128, 128], 128);
-        out.push(time_per_call("rl.td3_update_default", Unit::Us, 2.0, || a.update().critic_loss));
+    if keep("rl.td3_update_64") {
+        let mut a = filled_agent(vec![64, 64], 128);
+        out.push(time_per_call("rl.td3_update_64", Unit::Us, 2.0, || a.update().critic_loss));
     }
     if keep("rl.train_steps_per_s") {
         use gnc_rocket::env::{EnvConfig, ObservationMode, RocketEnv, TimeLimit};
         let cfg = EnvConfig { observation: ObservationMode::Thesis, ..EnvConfig::default() };
         let mut env = TimeLimit::new(RocketEnv::new(cfg).expect("default env"), gnc_rocket::cases::MAX_STEPS);
         let (low, high) = gnc_rl::td3::action_box(&env).expect("bounded actions");
-        let s = gnc_rl::td3::AgentSettings { random_steps: 0, learning_starts: 256, ..Default::default() };
+        let shipped: gnc_rl::td3::AgentSettings =
+            toml::from_str(include_str!("../policies/td3.toml")).expect("the shipped settings parse");
+        let s = gnc_rl::td3::AgentSettings { random_steps: 0, learning_starts: 256, ..shipped };
         let mut agent = gnc_rl::td3::Agent::new(8, 3, s).expect("valid settings");
         let t0 = std::time::Instant::now();
         let mut k = 0;

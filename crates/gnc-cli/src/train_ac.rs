@@ -220,3 +220,28 @@ pub fn train(a: &TrainArgs, algo: Algo) -> Result<(), (i32, String)> {
     );
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use gnc_rl::noise::NoiseKind;
+
+    #[test]
+    fn the_shipped_tomls_parse_and_the_ddpg_one_is_the_built_in_thesis_setting() {
+        let file: AgentSettings = toml::from_str(include_str!("../policies/ddpg-thesis.toml")).unwrap();
+        let built_in = AgentSettings::ddpg_thesis();
+        let (
+            NoiseKind::OrnsteinUhlenbeck { theta: t1, sigma: s1, dt: d1 },
+            NoiseKind::OrnsteinUhlenbeck { theta: t2, sigma: s2, dt: d2 },
+        ) = (file.noise, built_in.noise)
+        else {
+            panic!("both are OU noise");
+        };
+        // The decimal expansions in the file round to within an ulp or two.
+        assert!((t1 - t2).abs() < 1e-15 && (s1 - s2).abs() < 1e-15 && d1 == d2);
+        assert_eq!(AgentSettings { noise: built_in.noise, ..file }, built_in);
+        let td3: AgentSettings = toml::from_str(include_str!("../policies/td3.toml")).unwrap();
+        td3.validate().unwrap();
+        assert_eq!(td3.algo, Algo::Td3);
+    }
+}

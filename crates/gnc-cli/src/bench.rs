@@ -89,11 +89,12 @@ pub fn rl_figures(keep: &dyn Fn(&str) -> bool) -> Vec<Figure> {
             toml::from_str(include_str!("../policies/td3.toml")).expect("the shipped settings parse");
         let s = gnc_rl::td3::AgentSettings { random_steps: 0, learning_starts: 256, ..shipped };
         let mut agent = gnc_rl::td3::Agent::new(8, 3, s).expect("valid settings");
+        // Learning from the start (no random phase): the steady rate of a run.
         let t0 = std::time::Instant::now();
-        let mut k = 0;
+        let (mut k, mut steps) = (0, 0);
         while t0.elapsed().as_secs_f64() < 3.0 {
             let case = gnc_rocket::cases::training_case(0, k);
-            gnc_rl::td3::episode::train_episode(
+            let (fig, _) = gnc_rl::td3::episode::train_episode(
                 &mut agent,
                 &mut env,
                 (&low, &high),
@@ -101,9 +102,10 @@ pub fn rl_figures(keep: &dyn Fn(&str) -> bool) -> Vec<Figure> {
                 Some(&case.reset_options()),
             )
             .expect("training runs");
+            steps += fig.steps;
             k += 1;
         }
-        out.push(gnc::bench::throughput("rl.train_steps_per_s", agent.steps(), t0.elapsed()));
+        out.push(gnc::bench::throughput("rl.train_steps_per_s", steps, t0.elapsed()));
     }
     out
 }

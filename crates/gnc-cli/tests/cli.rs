@@ -355,3 +355,20 @@ fn train_td3_killed_between_checkpoints_resumes_to_the_same_state() {
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("td3.ckpt"));
 }
+
+#[test]
+fn the_shipped_td3_policy_is_small_and_lands_at_least_22_thesis_cases() {
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("policies/td3.json");
+    let size = std::fs::metadata(&file).expect("policies/td3.json is shipped").len();
+    assert!(size < 2_000_000, "{size} bytes");
+    let d = scratch("shipped-td3");
+    // Without --policy: the policy built into the binary, which is this file.
+    let o = gnc(&["eval", "--controller", "td3", "--json", "--no-replays"], &d);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("one JSON object");
+    let landed = v["summary"]["thesis_landed"].as_u64().unwrap();
+    // policies/README.md gives the measured verdicts; the issue asks for ≥ 22/24. Only the
+    // requirement is pinned: the physics may move a case across a verdict.
+    assert!(landed >= 22, "thesis verdict {landed}/24");
+    std::fs::remove_dir_all(&d).ok();
+}

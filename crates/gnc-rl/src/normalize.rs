@@ -56,6 +56,14 @@ impl RunningNorm {
             *m2 += d * (x - *m);
         }
     }
+    /// `out[i] = clip((x[i] − mean[i]) / std[i])` with today's statistics, as
+    /// [`frozen`](Self::frozen)`().apply` computes it, without allocating.
+    pub fn apply(&self, x: &[f64], out: &mut [f32]) {
+        for (((o, &x), m), m2) in out.iter_mut().zip(x).zip(&self.mean).zip(&self.m2) {
+            let s = if self.count > 1 { (m2 / self.count as f64).sqrt().max(self.min_std) } else { 1.0 };
+            *o = ((x - m) / s).clamp(-self.clip, self.clip) as f32;
+        }
+    }
     /// The normaliser frozen at today's statistics.
     pub fn frozen(&self) -> FrozenNorm {
         FrozenNorm { mean: self.mean.clone(), std: self.std(), clip: self.clip }

@@ -6,7 +6,7 @@ use crate::RlError;
 use crate::nn::adam::Adam;
 use crate::nn::{Activation, Mlp, Tape, soft_update};
 use crate::noise::Noise;
-use crate::normalize::{FrozenNorm, RunningNorm};
+use crate::normalize::RunningNorm;
 use crate::replay::{Batch, Replay};
 use gnc::rng::{Rng, normal};
 use rand::Rng as _;
@@ -34,6 +34,7 @@ struct Work {
     tape_a: Tape,
     tape_c: Tape,
     one: (Vec<f32>, Vec<f32>),
+    obs_n: Vec<f32>,
 }
 
 /// What one gradient step measured.
@@ -68,7 +69,6 @@ pub struct Agent {
     pub(crate) steps: u64,
     /// Gradient steps taken.
     pub(crate) updates: u64,
-    frozen: Option<FrozenNorm>,
     work: Work,
 }
 
@@ -114,7 +114,6 @@ impl Agent {
             rng: gnc::rng::stream(s.seed, "rl.train"),
             steps: 0,
             updates: 0,
-            frozen: None,
             work: Work::default(),
             actor,
             critic,
@@ -172,9 +171,11 @@ impl Agent {
             out.iter_mut().for_each(|a| *a = self.rng.random_range(-1.0..=1.0));
             return;
         }
-        let mut s = vec![0.0f32; self.n_obs];
-        self.norm.frozen().apply(obs, &mut s);
+        let mut s = std::mem::take(&mut self.work.obs_n);
+        s.resize(self.n_obs, 0.0);
+        self.norm.apply(obs, &mut s);
         self.actor.eval_one(&self.pa, &s, &mut self.work.one, out);
+        self.work.obs_n = s;
         if explore {
             let n = self.noise.sample(&mut self.rng);
             out.iter_mut().zip(n).for_each(|(a, n)| *a = (*a + *n as f32).clamp(-1.0, 1.0));
@@ -215,7 +216,6 @@ impl Agent {
             frozen.apply(&w.batch.obs[k * no..(k + 1) * no], &mut w.s[k * no..(k + 1) * no]);
             frozen.apply(&w.batch.next_obs[k * no..(k + 1) * no], &mut w.s2[k * no..(k + 1) * no]);
         }
-        self.frozen = Some(frozen);
 
         // Target: y = r + γ(1 − d)·min_i Q'_i(s′, μ'(s′) + clipped noise).
         self.actor.forward(&self.pa_target, &w.s2, b, &mut w.tape_a);

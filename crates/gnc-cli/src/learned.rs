@@ -6,7 +6,7 @@
 //!
 //! [`RocketTiles`] lays [`TileCoding`] groups over named components of the thesis observation
 //! s = [x_n, z_n, ẋ_n, ż_n, θ, θ̇_n, c₊, c₋] (`gnc_rocket::verdict`) and carries its own action
-//! grid (main level, side level, nozzle °). `--features tiles` is [`RocketTiles::default`];
+//! grid (main level, side level, nozzle °). `--features tiles` is [`RocketTileSpec::default`];
 //! `--features tiles:FILE.toml` reads another layout. The saved policy names the whole layout
 //! (`rocket-tiles:` and its JSON), so `gnc eval` rebuilds the map from the file alone.
 

@@ -4,7 +4,7 @@
 //! The network's shape ([`Mlp`]) is separate from its parameters (one flat `Vec<f32>`), so a
 //! target network is one more parameter vector, a soft update is one axpy, and the optimiser,
 //! the checkpoint and the checksum each see a single slice. A batch runs as row-major matrix
-//! products ([`gemm`]); the forward pass keeps every layer's output in a [`Tape`] for the
+//! products ([`mod@gemm`]); the forward pass keeps every layer's output in a [`Tape`] for the
 //! backward pass, which reads each activation's derivative from its output (ReLU: a > 0,
 //! tanh: 1 − a², sigmoid: a(1 − a)).
 //!

@@ -153,40 +153,8 @@ impl FeatureMap for DenseOnly {
     }
 }
 
-/// Cells 0..=N of a corridor; action −1 or +1 moves a cell (walls hold); −1 per step; the end at N.
-struct Corridor {
-    x: i64,
-}
-
-const N: i64 = 8;
-
-impl Env for Corridor {
-    type Obs = [f64; 1];
-    type Act = [f64; 1];
-    type Info = ();
-    type Options = ();
-    type Error = std::convert::Infallible;
-    fn reset(&mut self, _: Option<u64>, _: Option<&()>) -> Result<([f64; 1], ()), Self::Error> {
-        self.x = 0;
-        Ok(([0.0], ()))
-    }
-    fn step(&mut self, a: &[f64; 1]) -> Result<Step<[f64; 1], ()>, Self::Error> {
-        self.x = (self.x + if a[0] > 0.0 { 1 } else { -1 }).clamp(0, N);
-        Ok(Step {
-            obs: [self.x as f64 / N as f64],
-            reward: -1.0,
-            terminated: self.x == N,
-            truncated: false,
-            info: (),
-        })
-    }
-    fn action_space(&self) -> BoxSpace {
-        BoxSpace::new(vec![-1.0], vec![1.0]).unwrap()
-    }
-    fn observation_space(&self) -> BoxSpace {
-        BoxSpace::new(vec![0.0], vec![1.0]).unwrap()
-    }
-}
+mod common;
+use common::{Corridor, N};
 
 fn corridor() -> TimeLimit<Corridor> {
     TimeLimit::new(Corridor { x: 0 }, 200)

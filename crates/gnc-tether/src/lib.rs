@@ -16,7 +16,7 @@
 //! - [`estimation`]: measurement and process models for the filters of `gnc::estimate`.
 //! - [`harness`]: the plant and the estimator as blocks of `gnc::sim::harness` (the seed's
 //!   Fig. 7 closed loop).
-//! - [`scenario`]: the `tether-estimation` scenario (run on the harness); [`plot`]: a small SVG line-plot writer.
+//! - [`scenario`]: the `tether-estimation` scenario (run on the harness).
 //! - [`retrieval_loop`]: the `tether-retrieval` scenario, the seed's Fig. 6/7 closed loop —
 //!   multibody truth, sensors, CKF and the pseudospectral NMPC on the harness (tension, reel
 //!   rate or reel acceleration control); [`retrieval_mc`]: its Monte Carlo campaigns, sharded
@@ -32,7 +32,6 @@ pub mod estimation;
 pub mod harness;
 pub mod multibody;
 pub mod params;
-pub mod plot;
 pub mod retrieval;
 pub mod retrieval_loop;
 pub mod retrieval_mc;

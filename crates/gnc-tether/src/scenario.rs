@@ -25,11 +25,11 @@
 use crate::harness::{MultibodyPlant, PLANT_SIGNALS, TetherEstimator, nu_dot, signal, to_nondim};
 use crate::multibody::{InitialState, Multibody, MultibodySettings, ReelCommand, ReelMode};
 use crate::params::TetherParams;
-use crate::plot::{LinePlot, Series};
 use crate::rigid::LengthInput;
 use crate::sensors::{GpsSensor, GpsSettings, ReelRateSensor, TensionSensor, WhiteSensorSettings};
 use gnc::config::{InvalidField, check};
 use gnc::estimate::{Ckf, CkfAdditive, Ekf, Filter, SrCkf, Ukf, UkfSettings, nees};
+use gnc::plot::{LinePlot, Series};
 use gnc::rng::{Rng, normal, stream};
 use gnc::sim::harness::{
     Actuator, ComputeDelay, Controller, Estimator, Fault, Plant, Sensor, SimError, SimSettings,
@@ -613,13 +613,13 @@ impl TetherEstimation {
                 .series(Series::new("−3σ", t.clone(), neg).dashed().color(1))
                 .to_svg(720, 360)
         };
-        out.add("theta.svg", pair("In-plane libration θ", "rad", "theta"));
-        out.add("phi.svg", pair("Out-of-plane libration φ", "rad", "phi"));
-        out.add("length.svg", pair("Tether length l", "m", "length"));
-        out.add("theta_error.svg", band("θ error and ±3σ", "rad", "theta"));
-        out.add("phi_error.svg", band("φ error and ±3σ", "rad", "phi"));
-        out.add("length_error.svg", band("Length error and ±3σ", "m", "length"));
-        out.add("length_rate_error.svg", band("Length-rate error and ±3σ", "m/s", "length_rate"));
+        out.add("theta.svg", pair("In-plane libration θ", "rad", "theta")?);
+        out.add("phi.svg", pair("Out-of-plane libration φ", "rad", "phi")?);
+        out.add("length.svg", pair("Tether length l", "m", "length")?);
+        out.add("theta_error.svg", band("θ error and ±3σ", "rad", "theta")?);
+        out.add("phi_error.svg", band("φ error and ±3σ", "rad", "phi")?);
+        out.add("length_error.svg", band("Length error and ±3σ", "m", "length")?);
+        out.add("length_rate_error.svg", band("Length-rate error and ±3σ", "m/s", "length_rate")?);
         out.add(
             "tension.svg",
             LinePlot::new("Deployer tension", "t (s)", "N")
@@ -633,7 +633,7 @@ impl TetherEstimation {
                     tension_log.column("t_s").unwrap_or_default(),
                     tension_log.column("tension_true_n").unwrap_or_default(),
                 ))
-                .to_svg(720, 360),
+                .to_svg(720, 360)?,
         );
         summary.files = out.names();
         Ok((summary, out))

@@ -23,12 +23,18 @@ fn default_table_is_the_fig6_case_and_writes_the_four_panels() {
     let short = TetherRetrieval { tau_end_rad: 0.5, ..quick() };
     let (sum, out) = short.run("r", 1).unwrap();
     assert_eq!(sum.kind, "tether-retrieval");
-    for f in ["retrieval.csv", "solve_times.csv", "theta.svg", "lambda.svg", "tension.svg", "cpu_time.svg"] {
+    for f in ["retrieval.csv", "updates.csv", "solve_times.csv", "theta.svg", "lambda.svg", "tension.svg"] {
         assert!(sum.files.iter().any(|x| x == f), "{f} missing: {:?}", sum.files);
     }
     assert_eq!(out.names(), sum.files);
-    for k in ["final_lambda", "final_theta", "max_abs_theta", "update_ms_median", "update_ms_p99", "wall_s"] {
+    // The measured times are kept apart from the reproducible results.
+    assert_eq!(sum.measured_files, ["solve_times.csv", "cpu_time.svg"]);
+    assert!(sum.measured_files.iter().all(|f| sum.files.contains(f)));
+    for k in ["final_lambda", "final_theta", "max_abs_theta"] {
         assert!(sum.metrics.contains_key(k), "{k}");
+    }
+    for k in ["update_ms_median", "update_ms_p99", "wall_s"] {
+        assert!(sum.measured.contains_key(k) && !sum.metrics.contains_key(k), "{k}");
     }
     for k in ["failed_solves", "fallbacks", "updates"] {
         assert!(sum.counts.contains_key(k), "{k}");

@@ -3,7 +3,7 @@
 //! Domain-agnostic building blocks: model traits generic over the scalar ([`dynamics`]),
 //! integrators ([`integrate`]), linearisation and discretisation ([`linear`]), state estimation
 //! ([`estimate`]), optimal control ([`ocp`]), control laws ([`control`]), the closed-loop
-//! harness ([`sim`]) and environments with Gymnasium semantics for learning ([`mod@env`]). This
+//! harness ([`sim`]), SVG figures ([`plot`]) and environments with Gymnasium semantics for learning ([`mod@env`]). This
 //! crate knows no vehicle.
 //!
 //! The models are continuous-time systems ẋ = f(t, x, u; p), y = h(t, x, u; p); one definition
@@ -20,6 +20,7 @@ pub mod estimate;
 pub mod integrate;
 pub mod linear;
 pub mod ocp;
+pub mod plot;
 pub mod rng;
 pub mod scalar;
 pub mod sim;

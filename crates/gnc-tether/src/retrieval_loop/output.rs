@@ -3,8 +3,8 @@
 
 use super::{ControlInput, TetherRetrieval};
 use crate::harness::signal;
-use crate::plot::{LinePlot, Series};
 use gnc::control::nmpc;
+use gnc::plot::{LinePlot, Series};
 use gnc::sim::output::{OutputSet, RunSummary, TimeSeries};
 use nalgebra::Vector3;
 
@@ -20,9 +20,13 @@ pub(crate) fn quantile(v: &[f64], q: f64) -> f64 {
 
 impl TetherRetrieval {
     /// Run the scenario (writes nothing to disk; the CLI commits the returned files):
-    /// `retrieval.csv` (truth, estimate and tension per sample), `solve_times.csv` (per update),
-    /// and the four panels of the seed's Fig. 6 as SVG — `theta.svg`, `lambda.svg`,
-    /// `tension.svg` against ωt, `cpu_time.svg` against the sample number.
+    /// `retrieval.csv` (truth, estimate and tension per sample), `updates.csv` (per update:
+    /// SQP iterations, success, soft phase, control jump), `solve_times.csv` (per update, the
+    /// measured wall, solve and preparation times in ms), and the four panels of the seed's
+    /// Fig. 6 as SVG — `theta.svg`, `lambda.svg`, `tension.svg` against ωt, `cpu_time.svg`
+    /// against the sample number. The measured times (those two files and the summary's
+    /// `measured` figures) are the only outputs that differ between runs with a fixed compute
+    /// delay.
     ///
     /// # Errors
     /// As [`simulate`](Self::simulate).
@@ -82,25 +86,14 @@ impl TetherRetrieval {
                 s[signal::BEADS],
             ]);
         }
-        let mut times = TimeSeries::new([
-            "sample",
-            "tau_rad",
-            "update_ms",
-            "solve_ms",
-            "prepare_ms",
-            "iterations",
-            "ok",
-            "soft",
-            "jump_u",
-        ]);
+        let mut times = TimeSeries::new(["sample", "tau_rad", "update_ms", "solve_ms", "prepare_ms"]);
+        let mut updates = TimeSeries::new(["sample", "tau_rad", "iterations", "ok", "soft", "jump_u"]);
         for (k, u) in run.updates.iter().enumerate() {
             let wall = run.sim.compute_times_s.get(k).map_or(f64::NAN, |s| s * 1e3);
-            times.push(&[
+            times.push(&[k as f64, u.tau, wall, u.solve_ms, u.prepare_ms]);
+            updates.push(&[
                 k as f64,
                 u.tau,
-                wall,
-                u.solve_ms,
-                u.prepare_ms,
                 u.iterations as f64,
                 f64::from(u8::from(u.ok)),
                 f64::from(u8::from(u.soft)),
@@ -116,14 +109,15 @@ impl TetherRetrieval {
         m.insert("final_theta".into(), run.final_theta);
         m.insert("max_abs_theta".into(), run.max_abs_theta);
         m.insert("final_lambda_error_frac".into(), (run.final_lambda - 0.1).abs() / 0.1);
-        m.insert("update_ms_median".into(), quantile(&ms, 0.5));
-        m.insert("update_ms_p99".into(), quantile(&ms, 0.99));
-        m.insert("update_ms_max".into(), quantile(&ms, 1.0));
-        m.insert("solve_ms_median".into(), quantile(&solve, 0.5));
         m.insert("max_control_jump".into(), run.updates.iter().map(|u| u.jump.abs()).fold(0.0, f64::max));
         m.insert("soft_since_rad".into(), run.stats.soft_since.unwrap_or(f64::NAN));
         m.insert("tau_end_rad".into(), self.tau_end_rad);
-        m.insert("wall_s".into(), run.wall_s);
+        let t = &mut summary.measured;
+        t.insert("update_ms_median".into(), quantile(&ms, 0.5));
+        t.insert("update_ms_p99".into(), quantile(&ms, 0.99));
+        t.insert("update_ms_max".into(), quantile(&ms, 1.0));
+        t.insert("solve_ms_median".into(), quantile(&solve, 0.5));
+        t.insert("wall_s".into(), run.wall_s);
         let c = &mut summary.counts;
         c.extend(run.sim.counts.iter().map(|(k, v)| (k.clone(), *v)));
         c.insert("updates".into(), run.stats.updates as u64);
@@ -139,6 +133,7 @@ impl TetherRetrieval {
         );
         let mut out = OutputSet::new();
         out.add("retrieval.csv", series.to_csv());
+        out.add("updates.csv", updates.to_csv());
         out.add("solve_times.csv", times.to_csv());
         let tau = series.column("tau_rad").unwrap_or_default();
         let get = |s: &str| series.column(s).unwrap_or_default();
@@ -148,8 +143,8 @@ impl TetherRetrieval {
                 .series(Series::new("estimate", tau.clone(), get(est)).dashed())
                 .to_svg(720, 360)
         };
-        out.add("theta.svg", panel("In-plane libration θ", "rad", "theta_true_rad", "theta_est_rad"));
-        out.add("lambda.svg", panel("Tether length Λ = l/L_ref", "Λ", "lambda_true", "lambda_est"));
+        out.add("theta.svg", panel("In-plane libration θ", "rad", "theta_true_rad", "theta_est_rad")?);
+        out.add("lambda.svg", panel("Tether length Λ = l/L_ref", "Λ", "lambda_true", "lambda_est")?);
         out.add(
             "tension.svg",
             {
@@ -161,15 +156,16 @@ impl TetherRetrieval {
                     plot
                 }
             }
-            .to_svg(720, 360),
+            .to_svg(720, 360)?,
         );
         out.add(
             "cpu_time.svg",
             LinePlot::new("CPU time per sample", "sample number", "ms")
                 .series(Series::new("update", times.column("sample").unwrap_or_default(), ms))
-                .to_svg(720, 360),
+                .to_svg(720, 360)?,
         );
         summary.files = out.names();
+        summary.measured_files = vec!["solve_times.csv".into(), "cpu_time.svg".into()];
         Ok((summary, out))
     }
 }

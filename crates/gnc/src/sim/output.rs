@@ -95,8 +95,14 @@ pub struct RunSummary {
     pub metrics: BTreeMap<String, f64>,
     /// Counters (fallbacks, rejected measurements, …).
     pub counts: BTreeMap<String, u64>,
+    /// Measured figures (wall and compute times, units in the name): they vary from run to
+    /// run, unlike every other field, so they are kept apart.
+    pub measured: BTreeMap<String, f64>,
     /// Files written, relative to the output folder.
     pub files: Vec<String>,
+    /// Those of `files` that hold measured times (they differ between two runs of the same
+    /// scenario and seed; every other file is the same byte for byte).
+    pub measured_files: Vec<String>,
 }
 
 /// Write `contents` to `path` atomically: temporary sibling file, fsync, rename. Creates the

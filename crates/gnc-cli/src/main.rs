@@ -12,7 +12,9 @@ mod cmd_solve;
 mod cmd_train;
 mod cmd_validate;
 mod learned;
+mod report;
 mod scenario;
+mod suite;
 mod train_ac;
 
 use clap::{Parser, Subcommand};
@@ -53,7 +55,16 @@ enum Command {
         /// With --monte-carlo: run only shard i of n (runs k with k mod n = i).
         #[arg(long, value_name = "i/n", requires = "monte_carlo")]
         shard: Option<String>,
+        /// The suite: no progress bars or table (errors are still printed).
+        #[arg(long)]
+        quiet: bool,
+        /// The suite: print one JSON summary object on stdout instead of the table.
+        #[arg(long)]
+        json: bool,
     },
+    /// Rebuild the HTML report (`DIR/index.html` and its figures) from a results folder of
+    /// `gnc run`.
+    Report(report::ReportArgs),
     /// Combine the shard folders of a Monte Carlo campaign into the unsharded run's files.
     Merge(cmd_merge::MergeArgs),
     /// List the built-in scenarios.
@@ -100,7 +111,7 @@ fn main() -> ExitCode {
             code(cmd_montecarlo::run(&s, &out, seed, n, shard.as_deref()))
         }
         Command::Merge(args) => code(cmd_merge::run(&args)),
-        Command::Run { scenario, out, seed, resume, preset, .. } => {
+        Command::Run { scenario, out, seed, resume, preset, quiet, json, .. } => {
             let preset = match preset.as_deref().map(gnc_rocket::params::Preset::parse).transpose() {
                 Ok(p) => p,
                 Err(e) => {
@@ -108,8 +119,12 @@ fn main() -> ExitCode {
                     return ExitCode::from(2);
                 }
             };
-            run(scenario.as_deref(), &out, seed, resume, preset)
+            match scenario {
+                Some(arg) => run(&arg, &out, seed, resume, preset),
+                None => code(suite::run(&suite::SuiteOptions { out, seed, resume, preset, quiet, json })),
+            }
         }
+        Command::Report(args) => code(report::run(&args)),
         Command::Solve(args) => code(cmd_solve::run(&args)),
         Command::Replay(args) => code(cmd_replay::run(&args)),
         Command::Validate(what) => code(cmd_validate::run(&what)),
@@ -148,94 +163,52 @@ fn code(c: i32) -> ExitCode {
 }
 
 fn run(
-    arg: Option<&str>,
+    arg: &str,
     out: &std::path::Path,
     seed: Option<u64>,
     resume: bool,
     preset: Option<gnc_rocket::params::Preset>,
 ) -> ExitCode {
-    // Load and validate everything first: a bad file leaves nothing behind.
-    let mut scenarios = match arg {
-        Some(a) => match scenario::load(a) {
-            Ok(s) => vec![s],
-            Err(e) => {
-                eprintln!("error: {e}");
-                return ExitCode::from(2);
-            }
-        },
-        None => {
-            let mut v = Vec::new();
-            for (f, text) in scenario::BUILTIN {
-                match scenario::parse(&format!("<built-in {f}>"), text) {
-                    Ok(s) => v.push(s),
-                    Err(e) => {
-                        eprintln!("error: {e}");
-                        return ExitCode::from(2);
-                    }
-                }
-            }
-            v
+    // Load and validate first: a bad file leaves nothing behind.
+    let mut s = match scenario::load(arg) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
         }
     };
-    if let Some(p) = preset {
-        for s in &mut scenarios {
-            if s.kind.set_preset(p) {
-                s.text = format!("# preset override: {}\n{}", p.name(), s.text);
-            }
-        }
+    if let Some(p) = preset
+        && s.kind.set_preset(p)
+    {
+        s.text = format!("# preset override: {}\n{}", p.name(), s.text);
     }
-    let n = scenarios.len();
-    let mut rows = Vec::new();
-    let mut cached = Vec::new();
-    let mut failed = false;
-    for (i, s) in scenarios.iter().enumerate() {
-        let seed = seed.unwrap_or(s.seed);
-        let dir = out.join(&s.name);
-        // The exact input of this run: the scenario text and the seed actually used.
-        let input = format!("# seed used: {seed}\n{}", s.text);
-        if resume
-            && std::fs::read_to_string(dir.join("input.toml")).is_ok_and(|old| old == input)
-            && let Some(summary) = std::fs::read_to_string(dir.join("summary.json"))
-                .ok()
-                .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-        {
-            eprintln!("[{}/{n}] {} — already complete, skipped (--resume)", i + 1, s.name);
-            cached.push((s.name.clone(), summary));
-            continue;
-        }
-        eprintln!("[{}/{n}] {} ({}) …", i + 1, s.name, s.kind.name());
-        let t0 = Instant::now();
-        match s.kind.run(&s.name, seed) {
-            Ok((mut summary, mut files)) => {
-                files.add("input.toml", input);
-                summary.files = files.names();
-                summary.files.push("summary.json".into());
-                files.add(
-                    "summary.json",
-                    serde_json::to_string_pretty(&summary).expect("serialisable") + "\n",
-                );
-                if let Err(e) = files.commit(&dir) {
-                    eprintln!("error: writing results: {e}");
-                    return ExitCode::from(1);
-                }
-                rows.push((summary, t0.elapsed().as_secs_f64(), dir));
-            }
-            Err(e) => {
-                eprintln!("error: scenario `{}` failed: {e}", s.name);
-                failed = true;
-            }
-        }
+    let seed = seed.unwrap_or(s.seed);
+    let dir = out.join(&s.name);
+    if resume && s.previous_run(&dir, seed).is_some() {
+        eprintln!("{} — already complete, skipped (--resume)", s.name);
+        println!("{:<22} (unchanged since the last run: {})", s.name, dir.display());
+        return ExitCode::SUCCESS;
     }
+    eprintln!("{} ({}) …", s.name, s.kind.name());
+    let t0 = Instant::now();
+    let summary = match s.execute(seed, &dir) {
+        Ok(summary) => summary,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(1);
+        }
+    };
     println!("{:<22} {:<18} {:>8}  results", "scenario", "kind", "wall s");
-    for (s, secs, dir) in &rows {
-        let metrics: Vec<String> = s.metrics.iter().map(|(k, v)| format!("{k}={v:.4e}")).collect();
-        println!("{:<22} {:<18} {:>8.2}  {}", s.scenario, s.kind, secs, dir.display());
-        println!("    {}", metrics.join("  "));
-        let counts: Vec<String> = s.counts.iter().map(|(k, v)| format!("{k}={v}")).collect();
-        println!("    {}", counts.join("  "));
-    }
-    for (name, _) in &cached {
-        println!("{name:<22} (unchanged since the last run: {})", out.join(name).display());
-    }
-    if failed { ExitCode::from(1) } else { ExitCode::SUCCESS }
+    let metrics: Vec<String> = summary.metrics.iter().map(|(k, v)| format!("{k}={v:.4e}")).collect();
+    println!(
+        "{:<22} {:<18} {:>8.2}  {}",
+        summary.scenario,
+        summary.kind,
+        t0.elapsed().as_secs_f64(),
+        dir.display()
+    );
+    println!("    {}", metrics.join("  "));
+    let counts: Vec<String> = summary.counts.iter().map(|(k, v)| format!("{k}={v}")).collect();
+    println!("    {}", counts.join("  "));
+    ExitCode::SUCCESS
 }

@@ -259,6 +259,58 @@ pub fn load(arg: &str) -> Result<Scenario, LoadError> {
     )))
 }
 
+/// Why [`execute`] did not complete.
+#[derive(Debug, thiserror::Error)]
+pub enum ExecError {
+    /// The scenario itself failed (its message).
+    #[error("scenario `{name}` failed: {message}")]
+    Failed {
+        /// Scenario name.
+        name: String,
+        /// What failed.
+        message: String,
+    },
+    /// The results could not be written.
+    #[error("writing results: {0}")]
+    Write(#[from] std::io::Error),
+}
+
+impl Scenario {
+    /// The exact input of a run with `seed`: the seed line, then the scenario text (written
+    /// as `input.toml`; `--resume` compares it).
+    pub fn input_text(&self, seed: u64) -> String {
+        format!("# seed used: {seed}\n{}", self.text)
+    }
+
+    /// The summary of an earlier complete run of the same input in `dir`, if there is one.
+    pub fn previous_run(&self, dir: &Path, seed: u64) -> Option<serde_json::Value> {
+        let old = std::fs::read_to_string(dir.join("input.toml")).ok()?;
+        if old != self.input_text(seed) {
+            return None;
+        }
+        let text = std::fs::read_to_string(dir.join("summary.json")).ok()?;
+        serde_json::from_str(&text).ok()
+    }
+
+    /// Run with `seed` and commit the results to `dir` (replacing it as a whole): the
+    /// scenario's files, `input.toml` and `summary.json`.
+    ///
+    /// # Errors
+    /// [`ExecError::Failed`] (nothing written) or [`ExecError::Write`].
+    pub fn execute(&self, seed: u64, dir: &Path) -> Result<RunSummary, ExecError> {
+        let (mut summary, mut files) = self
+            .kind
+            .run(&self.name, seed)
+            .map_err(|e| ExecError::Failed { name: self.name.clone(), message: e.to_string() })?;
+        files.add("input.toml", self.input_text(seed));
+        summary.files = files.names();
+        summary.files.push("summary.json".into());
+        files.add("summary.json", serde_json::to_string_pretty(&summary).expect("serialisable") + "\n");
+        files.commit(dir)?;
+        Ok(summary)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

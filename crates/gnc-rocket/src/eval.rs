@@ -363,22 +363,59 @@ pub fn run_case(
 /// # Errors
 /// The first case (in case order) that could not run.
 pub fn evaluate(opts: &EvalOptions) -> Result<(EvalReport, Vec<Episode>), EvalError> {
+    let run = evaluate_each(opts, &|_| {})?;
+    Ok((run.report, run.replays))
+}
+
+/// Everything an evaluation produced ([`evaluate_each`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct EvalRun {
+    /// The report (as [`evaluate`]'s).
+    pub report: EvalReport,
+    /// The replays in case order (empty unless `record`).
+    pub replays: Vec<Episode>,
+    /// Per case, in case order, the controller's compute time of every step in flight, µs
+    /// (measured: varies between runs).
+    pub control_us: Vec<Vec<f64>>,
+}
+
+/// [`evaluate`], calling `on_case` as each case finishes (from the worker threads, in any
+/// order; e.g. to advance a progress bar) and keeping the per-step compute times.
+///
+/// # Errors
+/// The first case (in case order) that could not run.
+pub fn evaluate_each(
+    opts: &EvalOptions,
+    on_case: &(dyn Fn(&CaseResult) + Sync),
+) -> Result<EvalRun, EvalError> {
     let cfg = opts.env_config();
     let cases = opts.cases.cases();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(opts.threads)
         .build()
         .map_err(|e| EvalError::Threads(e.to_string()))?;
-    let runs: Vec<_> = pool.install(|| cases.par_iter().map(|c| run_case(opts, &cfg, c)).collect());
+    let runs: Vec<_> = pool.install(|| {
+        cases
+            .par_iter()
+            .map(|c| {
+                let r = run_case(opts, &cfg, c);
+                if let Ok((res, _, _)) = &r {
+                    on_case(res);
+                }
+                r
+            })
+            .collect()
+    });
     let mut results = Vec::with_capacity(runs.len());
-    let mut times = Vec::new();
+    let mut control_us = Vec::with_capacity(runs.len());
     let mut replays = Vec::new();
     for r in runs {
         let (res, t, rep) = r?;
         results.push(res);
-        times.extend(t);
+        control_us.push(t);
         replays.extend(rep);
     }
+    let mut times: Vec<f64> = control_us.iter().flatten().copied().collect();
     times.sort_by(f64::total_cmp);
     let summary = EvalSummary {
         cases: results.len(),
@@ -388,15 +425,13 @@ pub fn evaluate(opts: &EvalOptions) -> Result<(EvalReport, Vec<Episode>), EvalEr
         control_us_median: quantile(&times, 0.5),
         control_us_p99: quantile(&times, 0.99),
     };
-    Ok((
-        EvalReport {
-            controller: opts.controller_name().into(),
-            preset: opts.preset.name().into(),
-            case_set: opts.cases.name(),
-            deck: opts.deck,
-            cases: results,
-            summary,
-        },
-        replays,
-    ))
+    let report = EvalReport {
+        controller: opts.controller_name().into(),
+        preset: opts.preset.name().into(),
+        case_set: opts.cases.name(),
+        deck: opts.deck,
+        cases: results,
+        summary,
+    };
+    Ok(EvalRun { report, replays, control_us })
 }

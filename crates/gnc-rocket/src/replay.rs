@@ -1,6 +1,7 @@
 //! Episode replay: record the poses of every part, the thrusts and the barge each step, save as
-//! JSON, and render one self-contained HTML page that animates it on a canvas (plume length
-//! proportional to thrust) with play/pause and a time slider.
+//! JSON, and render one self-contained HTML page (from a minijinja template) that animates it on
+//! a canvas (plume length proportional to thrust) with play/pause, a time slider and a telemetry
+//! strip — or several runs of one case with a selector ([`to_html_runs`]).
 //!
 //! ```
 //! use gnc_rocket::replay::{Episode, to_html};
@@ -234,162 +235,49 @@ impl Episode {
     }
 }
 
-/// Escape text for an HTML text node.
-fn escape_html(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
-}
-
 /// One self-contained HTML page (no external resources) animating `e`: canvas drawing of sea,
 /// barge with pad flags, body, legs, nozzle, main plume (length ∝ main thrust) and side plume
-/// (∝ side thrust); play/pause, a time slider, the time, fuel and contacts; a frame counter
-/// (`#drawn`, frames drawn so far) and an error box (`#errors`, empty unless a script error or
-/// `console.error` happened) for automated checks.
+/// (∝ side thrust); play/pause, a time slider, the time, fuel and contacts; a telemetry strip
+/// (altitude, speeds, tilt, throttle, gimbal and fuel against time, with a cursor at the frame
+/// shown); a frame counter (`#drawn`, frames drawn so far) and an error box (`#errors`, empty
+/// unless a script error or `console.error` happened) for automated checks.
 pub fn to_html(e: &Episode) -> String {
-    // Safe inside <script type="application/json">: no "</" can close the element.
-    let json = e.to_json().replace("</", "<\\/");
-    let title = escape_html(if e.label.is_empty() { "rocket landing replay" } else { &e.label });
-    HTML_TEMPLATE.replace("{{TITLE}}", &title).replace("{{EPISODE}}", &json)
+    let title = if e.label.is_empty() { "rocket landing replay" } else { &e.label };
+    render(title, &[("", e)])
 }
 
-const HTML_TEMPLATE: &str = r##"<!DOCTYPE html>
-<html lang="en">
-<head>
-<meta charset="utf-8">
-<title>{{TITLE}}</title>
-<style>
- body { font-family: sans-serif; margin: 12px; background: #f4f4f4; color: #222; }
- canvas { background: #cfe8ff; border: 1px solid #888; display: block; max-width: 100%; }
- #controls { margin: 8px 0; display: flex; gap: 12px; align-items: center; }
- #slider { flex: 1; }
- #errors { color: #b00; white-space: pre-wrap; }
- .mono { font-family: monospace; }
-</style>
-</head>
-<body>
-<h3>{{TITLE}}</h3>
-<canvas id="view" width="990" height="780"></canvas>
-<div id="controls">
- <button id="play" type="button">Pause</button>
- <input id="slider" type="range" min="0" max="0" value="0" step="1">
- <span class="mono">t = <span id="time">0.00</span> s</span>
-</div>
-<div class="mono">frame <span id="frame">0</span> / <span id="frames">0</span>; drawn <span id="drawn">0</span>;
- main <span id="main">0</span> N; side <span id="side">0</span> N; fuel <span id="fuel">0</span> kg;
- legs <span id="legs">--</span></div>
-<pre id="errors"></pre>
-<script type="application/json" id="episode">{{EPISODE}}</script>
-<script>
-"use strict";
-(function () {
-  const errBox = document.getElementById("errors");
-  function report(msg) { errBox.textContent += msg + "\n"; }
-  window.addEventListener("error", function (ev) { report("error: " + ev.message); });
-  const origError = console.error.bind(console);
-  console.error = function () { report("console.error: " + Array.from(arguments).join(" ")); origError.apply(null, arguments); };
-
-  const ep = JSON.parse(document.getElementById("episode").textContent);
-  const g = ep.geometry;
-  const frames = ep.frames;
-  const canvas = document.getElementById("view");
-  const ctx = canvas.getContext("2d");
-  // The world (and 20 % of sky above it) fills the canvas.
-  const scale = Math.min(1000 / g.width_m, 800 / (g.height_m * 1.2));
-  canvas.width = Math.round(g.width_m * scale);
-  canvas.height = Math.round(g.height_m * 1.2 * scale);
-  const slider = document.getElementById("slider");
-  const playBtn = document.getElementById("play");
-  slider.max = String(frames.length - 1);
-  document.getElementById("frames").textContent = String(frames.length);
-  let index = 0, playing = true, drawn = 0;
-
-  // World (x right, z up, metres) to canvas pixels.
-  function toCanvas() { ctx.setTransform(scale, 0, 0, -scale, 0, canvas.height); }
-  function withPose(p, fn) { ctx.save(); ctx.translate(p.x, p.z); ctx.rotate(p.angle); fn(); ctx.restore(); }
-  function rect(x0, z0, w, h, fill) { ctx.fillStyle = fill; ctx.fillRect(x0, z0, w, h); }
-
-  function draw(i) {
-    const f = frames[i];
-    ctx.setTransform(1, 0, 0, 1, 0, 0);
-    ctx.clearRect(0, 0, canvas.width, canvas.height);
-    toCanvas();
-    rect(-g.width_m, -10, 3 * g.width_m, g.sea_level_m + 10, "#1f5fa8");
-    withPose(f.barge, function () {
-      rect(-g.deck_width_m / 2, -g.hull_height_m, g.deck_width_m, g.hull_height_m, "#444");
-      const pad = g.pad_fraction * g.deck_width_m / 2;
-      for (const s of [-1, 1]) {
-        rect(s * pad - 0.05, 0, 0.1, 1.2, "#ddd");
-        ctx.fillStyle = "#e0b000";
-        ctx.beginPath(); ctx.moveTo(s * pad, 1.2); ctx.lineTo(s * pad + 0.6, 1.0); ctx.lineTo(s * pad, 0.8); ctx.fill();
-      }
-    });
-    // Main plume from the nozzle's base (its origin), length proportional to thrust (3 m at
-    // full thrust).
-    const plume = 3.0 * f.main_n / g.main_full_n;
-    withPose(f.nozzle, function () {
-      if (plume > 0) {
-        ctx.fillStyle = "rgba(255,140,0,0.85)";
-        ctx.beginPath();
-        ctx.moveTo(-g.nozzle_m[0] / 2, 0);
-        ctx.lineTo(g.nozzle_m[0] / 2, 0);
-        ctx.lineTo(0, -plume);
-        ctx.fill();
-      }
-      rect(-g.nozzle_m[0] / 2, 0, g.nozzle_m[0], g.nozzle_m[1], "#333");
-    });
-    for (let k = 0; k < 2; k++) {
-      const c = k === 0 ? f.contacts.left_leg : f.contacts.right_leg;
-      withPose(f.legs[k], function () {
-        rect(-g.leg_m[0] / 2, -g.leg_m[1] / 2, g.leg_m[0], g.leg_m[1], c ? "#2a2" : "#555");
-      });
+/// One page holding several runs of the same case (e.g. one per controller), with a selector
+/// to switch between them; the page's address fragment (`case-01.html#mpc`) picks the run
+/// shown first. Otherwise as [`to_html`].
+pub fn to_html_runs(runs: &[(&str, &Episode)]) -> String {
+    if let [(_, e)] = runs {
+        return to_html(e);
     }
-    withPose(f.body, function () {
-      rect(-g.body_m[0] / 2, 0, g.body_m[0], g.body_m[1], "#eee");
-      ctx.strokeStyle = "#222"; ctx.lineWidth = 0.03;
-      ctx.strokeRect(-g.body_m[0] / 2, 0, g.body_m[0], g.body_m[1]);
-      // Side plume: the gas leaves opposite to the push, length proportional to |F_S| (1.5 m full).
-      if (f.side_n !== 0) {
-        const s = Math.sign(f.side_n), len = 1.5 * Math.abs(f.side_n) / g.side_full_n;
-        const x0 = -s * g.body_m[0] / 2;
-        ctx.fillStyle = "rgba(230,230,255,0.9)";
-        ctx.beginPath();
-        ctx.moveTo(x0, g.side_thruster_height_m - 0.1);
-        ctx.lineTo(x0, g.side_thruster_height_m + 0.1);
-        ctx.lineTo(x0 - s * len, g.side_thruster_height_m);
-        ctx.fill();
-      }
-    });
-    document.getElementById("time").textContent = f.t.toFixed(2);
-    document.getElementById("frame").textContent = String(i);
-    document.getElementById("main").textContent = f.main_n.toFixed(0);
-    document.getElementById("side").textContent = f.side_n.toFixed(1);
-    document.getElementById("fuel").textContent = f.fuel_kg.toFixed(2);
-    document.getElementById("legs").textContent =
-      (f.contacts.left_leg ? "L" : "-") + (f.contacts.right_leg ? "R" : "-");
-    slider.value = String(i);
-    drawn += 1;
-    document.getElementById("drawn").textContent = String(drawn);
-  }
+    let names: Vec<&str> = runs.iter().map(|(n, _)| *n).collect();
+    render(&format!("rocket landing replay: {}", names.join(", ")), runs)
+}
 
-  playBtn.addEventListener("click", function () {
-    playing = !playing;
-    if (playing && index >= frames.length - 1) { index = 0; }
-    playBtn.textContent = playing ? "Pause" : "Play";
-  });
-  slider.addEventListener("input", function () { index = Number(slider.value); draw(index); });
-  function tick() {
-    if (playing) {
-      draw(index);
-      if (index < frames.length - 1) { index += 1; } else { playing = false; playBtn.textContent = "Play"; }
-    }
-    setTimeout(tick, 1000 * ep.dt_s);
-  }
-  draw(0);
-  tick();
-})();
-</script>
-</body>
-</html>
-"##;
+/// The page template (minijinja), embedded.
+const TEMPLATE: &str = include_str!("templates/replay.html");
+
+#[derive(Serialize)]
+struct RunJson<'a> {
+    name: &'a str,
+    episode: &'a Episode,
+}
+
+fn render(title: &str, runs: &[(&str, &Episode)]) -> String {
+    let data: Vec<RunJson<'_>> = runs.iter().map(|(name, episode)| RunJson { name, episode }).collect();
+    // Safe inside <script type="application/json">: no "</" can close the element.
+    let json = serde_json::to_string(&data).unwrap_or_default().replace("</", "<\\/");
+    let names: Vec<minijinja::Value> = runs.iter().map(|(n, _)| minijinja::context! { name => *n }).collect();
+    let mut env = minijinja::Environment::new();
+    // The template is ours and fixed: failing to parse or render it is a build defect.
+    env.add_template("replay.html", TEMPLATE).expect("replay template parses");
+    env.get_template("replay.html")
+        .and_then(|t| t.render(minijinja::context! { title => title, runs => names, runs_json => json }))
+        .expect("replay template renders")
+}
 
 #[cfg(test)]
 mod tests {
@@ -440,11 +328,41 @@ mod tests {
         assert!(!html.contains("http://") && !html.contains("https://") && !html.contains("src="));
         // Exactly the two script elements of the template close.
         assert_eq!(html.matches("</script>").count(), 2);
-        assert!(html.contains("case &lt;/script&gt;&lt;b&gt;"));
-        let start = html.find("id=\"episode\">").unwrap() + "id=\"episode\">".len();
-        let end = start + html[start..].find("</script>").unwrap();
+        assert!(html.contains("case &lt;&#x2f;script&gt;&lt;b&gt;"), "title escaped");
+        assert!(!html.contains("<select"), "one run: no selector");
+        assert!(html.contains("id=\"strip\""), "telemetry strip");
+        let back = embedded(&html);
+        assert_eq!(back.len(), 1);
         // "<\/" is a valid JSON escape of "</": the embedded text parses as it is.
-        let back: Episode = serde_json::from_str(&html[start..end]).unwrap();
-        assert_eq!(back, e);
+        assert_eq!(back[0].1, e);
+    }
+
+    /// The runs embedded in a page: (name, episode).
+    fn embedded(html: &str) -> Vec<(String, Episode)> {
+        let start = html.find("id=\"episodes\">").unwrap() + "id=\"episodes\">".len();
+        let end = start + html[start..].find("</script>").unwrap();
+        let v: serde_json::Value = serde_json::from_str(&html[start..end]).unwrap();
+        v.as_array()
+            .unwrap()
+            .iter()
+            .map(|r| {
+                let ep = serde_json::from_value(r["episode"].clone()).unwrap();
+                (r["name"].as_str().unwrap().to_string(), ep)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn several_runs_get_a_selector_in_their_order() {
+        let a = episode();
+        let mut b = episode();
+        b.label = "b".into();
+        let html = to_html_runs(&[("pid", &a), ("mpc <x>", &b)]);
+        assert!(html.contains("<select id=\"run\">"));
+        assert!(html.contains(">pid</option>") && html.contains(">mpc &lt;x&gt;</option>"));
+        let back = embedded(&html);
+        assert_eq!(back, vec![("pid".to_string(), a.clone()), ("mpc <x>".to_string(), b)]);
+        // One run is the single-run page.
+        assert_eq!(to_html_runs(&[("pid", &a)]), to_html(&a));
     }
 }

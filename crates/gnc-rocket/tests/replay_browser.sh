@@ -7,46 +7,31 @@
 # A deliberately broken copy of the page must FAIL check 1 (the detector is tested too).
 #
 # Usage (from the workspace root): bash crates/gnc-rocket/tests/replay_browser.sh [OUT_DIR]
-# Installs Debian's chromium with apt-get when it is absent (needs root, as in CI containers).
+# Installs Debian's chromium with apt-get when it is absent (needs root, as in CI containers);
+# the browser start is tools/headless-chromium.sh, shared with the report's test.
 set -euo pipefail
 
 ROOT="$(cd "$(dirname "$0")/../../.." && pwd)"
 OUT="${1:-${CARGO_TARGET_DIR:-$ROOT/target}/replay_browser}"
 mkdir -p "$OUT"
 
-if ! command -v chromium >/dev/null 2>&1; then
-  echo "chromium not found: installing Debian's chromium package"
-  export DEBIAN_FRONTEND=noninteractive
-  apt-get update -qq
-  apt-get install -y -qq chromium
-fi
+# shellcheck source=../../../tools/headless-chromium.sh
+source "$ROOT/tools/headless-chromium.sh"
+ensure_chromium
 
 echo "building the demo episodes"
 (cd "$ROOT" && cargo run -q -p gnc-rocket --example rocket_scenarios -- "$OUT/scenarios")
 PAGE="$OUT/scenarios/rocket-hover/replay.html"
 test -s "$PAGE"
 
-chrome() {
-  local profile
-  profile="$(mktemp -d)"
-  timeout 120 chromium --headless --no-sandbox --disable-gpu --disable-quic --no-first-run \
-    --disable-background-networking --disable-component-update --disable-sync \
-    --user-data-dir="$profile" --enable-logging=stderr --v=0 --window-size=1100,1000 "$@"
-  rm -rf "$profile"
-}
-
 # check PAGE LABEL: prints the number of frames drawn; fails on any error.
 check() {
   local page="$1" label="$2" dom log drawn errors
   dom="$OUT/$label.dom.html"
   log="$OUT/$label.console.log"
-  chrome --virtual-time-budget=3000 --dump-dom "file://$page" >"$dom" 2>"$log" || true
+  chrome --window-size=1100,1000 --virtual-time-budget=3000 --dump-dom "file://$page" >"$dom" 2>"$log" || true
   drawn="$(grep -oE 'id="drawn">[0-9]+<' "$dom" | grep -oE '[0-9]+' || echo 0)"
-  errors="$(sed -n 's/.*<pre id="errors">\([^<]*\)<\/pre>.*/\1/p' "$dom")"
-  if [ -n "$errors" ]; then echo "$label: page reported errors: $errors"; return 1; fi
-  if grep -E 'CONSOLE.*(Uncaught|[Ee]rror)|Uncaught ' "$log" >/dev/null; then
-    echo "$label: console errors:"; grep -E 'CONSOLE|Uncaught' "$log"; return 1
-  fi
+  page_errors "$dom" "$log" "$label" || return 1
   if [ "$drawn" -lt 30 ]; then echo "$label: only $drawn frames drawn"; return 1; fi
   echo "$drawn"
 }
@@ -62,7 +47,7 @@ if check "$BROKEN" broken >/dev/null; then
 fi
 echo "detector self-test: broken page rejected"
 
-chrome --virtual-time-budget=2000 --screenshot="$OUT/replay.png" "file://$PAGE" >/dev/null 2>&1 || true
+chrome --window-size=1100,1000 --virtual-time-budget=2000 --screenshot="$OUT/replay.png" "file://$PAGE" >/dev/null 2>&1 || true
 test -s "$OUT/replay.png"
 echo "screenshot: $OUT/replay.png"
 echo "replay browser test: OK"

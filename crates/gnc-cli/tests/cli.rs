@@ -115,7 +115,24 @@ fn replay_turns_a_saved_episode_into_one_page_and_refuses_bad_files() {
     let html = std::fs::read_to_string(d.join("page.html")).unwrap();
     assert!(html.starts_with("<!DOCTYPE html>") || html.starts_with("<!doctype html>"), "{}", &html[..40]);
     assert!(html.contains("<canvas") && !html.contains("src=\"http"), "self-contained canvas page");
+    assert!(!html.contains("<select"), "one run, no selector");
+    // Two episodes: one page with a selector naming them by their files.
+    assert!(gnc(&["run", "rocket-freefall", "--out", "o"], &d).status.success());
+    std::fs::copy(d.join("o/rocket-freefall/replay.json"), d.join("fall.json")).unwrap();
+    std::fs::copy(d.join("o/rocket-hover/replay.json"), d.join("hover.json")).unwrap();
+    let o = gnc(&["replay", "fall.json", "hover.json"], &d);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let html = std::fs::read_to_string(d.join("fall.html")).unwrap();
+    assert!(
+        html.contains("<select id=\"run\">")
+            && html.contains(">fall</option>")
+            && html.contains(">hover</option>")
+    );
     std::fs::write(d.join("bad.json"), "{\"frames\": 3").unwrap();
+    let o = gnc(&["replay", "hover.json", "bad.json", "--out", "bad.html"], &d);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("bad.json"));
+    assert!(!d.join("bad.html").exists());
     let o = gnc(&["replay", "bad.json", "--out", "bad.html"], &d);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("bad.json"));

@@ -259,7 +259,7 @@ pub fn load(arg: &str) -> Result<Scenario, LoadError> {
     )))
 }
 
-/// Why [`execute`] did not complete.
+/// Why [`Scenario::execute`] did not complete.
 #[derive(Debug, thiserror::Error)]
 pub enum ExecError {
     /// The scenario itself failed (its message).

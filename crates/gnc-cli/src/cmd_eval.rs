@@ -1,13 +1,17 @@
 //! `gnc eval --controller pid|thesis-pid|lqr|mpc|qlearn|td3|ddpg [--policy PATH] [--cases thesis|dispersed:N[:SEED]]
-//! [--preset thesis|physical] [--deck committed|wide] [--out DIR] [--json]`: run a landing
-//! controller on the cases in parallel, print a table per case and a summary (or one JSON
-//! object), and write a replay per case (`DIR/case-NN.json` and `.html`).
+//! [--preset thesis|physical] [--deck committed|wide] [--shard i/n] [--out DIR] [--json]`: run a
+//! landing controller on the cases in parallel, print a table per case and a summary (or one
+//! JSON object), and write a replay per case (`DIR/case-NN.json` and `.html`) and `eval.json`.
+//! With `--shard i/n` only the cases at positions k with k mod n = i run, into
+//! `eval-<controller>-<preset>-shard-<i>-of-<n>/`; `gnc merge` combines the shards.
 
 use gnc::sim::output::OutputSet;
+use gnc::sim::shard::Shard;
 use gnc_rocket::controllers::{ControllerKind, Designs};
 use gnc_rocket::eval::{CaseSet, Deck, EvalOptions, EvalReport, evaluate};
 use gnc_rocket::params::Preset;
-use std::path::PathBuf;
+use gnc_rocket::replay::Episode;
+use std::path::{Path, PathBuf};
 
 /// Arguments of `gnc eval`.
 #[derive(Clone, Debug, PartialEq, Eq, clap::Args)]
@@ -44,9 +48,16 @@ pub struct EvalArgs {
     /// (any field omitted keeps its default; see `gnc_rocket::controllers::Designs`).
     #[arg(long)]
     pub design: Option<PathBuf>,
+    /// Run only shard i of n of the cases (positions k with k mod n = i).
+    #[arg(long, value_name = "i/n")]
+    pub shard: Option<String>,
 }
 
-fn parse(a: &EvalArgs) -> Result<EvalOptions, String> {
+/// The options of `gnc eval`'s arguments (the CLI's and the Python package's one parser).
+///
+/// # Errors
+/// A bad argument, with the message the CLI prints.
+pub fn parse(a: &EvalArgs) -> Result<EvalOptions, String> {
     let e = |e: gnc::config::InvalidField| format!("--{e}");
     let designs = match &a.design {
         None => Designs::default(),
@@ -78,6 +89,7 @@ fn parse(a: &EvalArgs) -> Result<EvalOptions, String> {
         cases: CaseSet::parse(&a.cases).map_err(e)?,
         deck: Deck::parse(&a.deck).map_err(e)?,
         record: !a.no_replays,
+        shard: a.shard.as_deref().map(Shard::parse).transpose()?.unwrap_or(Shard::ALL),
         ..EvalOptions::default()
     })
 }
@@ -136,6 +148,26 @@ fn print_table(r: &EvalReport) {
     );
 }
 
+/// The results folder of an evaluation: `OUT/eval-<controller>-<preset>[-shard-<i>-of-<n>]`.
+pub fn folder(out: &Path, opts: &EvalOptions) -> PathBuf {
+    let shard = match opts.shard {
+        Shard::ALL => String::new(),
+        s => format!("-shard-{}-of-{}", s.index, s.count),
+    };
+    out.join(format!("eval-{}-{}{shard}", opts.controller_name(), opts.preset.name()))
+}
+
+/// The files of an evaluation's results folder: a replay per case and `eval.json`.
+pub fn output(report: &EvalReport, replays: &[Episode]) -> OutputSet {
+    let mut files = OutputSet::new();
+    for (c, ep) in report.cases.iter().zip(replays) {
+        files.add(format!("case-{:02}.json", c.case), ep.to_json());
+        files.add(format!("case-{:02}.html", c.case), gnc_rocket::replay::to_html(ep));
+    }
+    files.add("eval.json", serde_json::to_string_pretty(report).expect("serialisable") + "\n");
+    files
+}
+
 /// Run `gnc eval`: the exit code (0 evaluated; 1 a case could not run; 2 bad arguments).
 pub fn run(a: &EvalArgs) -> i32 {
     let opts = match parse(a) {
@@ -145,7 +177,7 @@ pub fn run(a: &EvalArgs) -> i32 {
             return 2;
         }
     };
-    let n = opts.cases.cases().len();
+    let n = opts.shard.runs(opts.cases.cases().len()).count();
     if !a.json {
         eprintln!("evaluating {} on {n} cases …", opts.controller_name());
     }
@@ -157,14 +189,8 @@ pub fn run(a: &EvalArgs) -> i32 {
         }
     };
     if opts.record {
-        let dir = a.out.join(format!("eval-{}-{}", opts.controller_name(), opts.preset.name()));
-        let mut files = OutputSet::new();
-        for (c, ep) in report.cases.iter().zip(&replays) {
-            files.add(format!("case-{:02}.json", c.case), ep.to_json());
-            files.add(format!("case-{:02}.html", c.case), gnc_rocket::replay::to_html(ep));
-        }
-        files.add("eval.json", serde_json::to_string_pretty(&report).expect("serialisable") + "\n");
-        if let Err(e) = files.commit(&dir) {
+        let dir = folder(&a.out, &opts);
+        if let Err(e) = output(&report, &replays).commit(&dir) {
             eprintln!("error: writing results: {e}");
             return 1;
         }

@@ -9,6 +9,7 @@
 
 use crate::scenario::{Kind, Scenario};
 use gnc::sim::output::OutputSet;
+use gnc_tether::retrieval_loop::TetherRetrieval;
 use gnc_tether::retrieval_mc::{self, Dispersion, McSettings, Shard};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -55,45 +56,62 @@ pub fn output(
     out
 }
 
-/// Run the campaign; returns the exit code (2 bad arguments, 1 a failed run or write).
-pub fn run(s: &Scenario, out: &Path, seed: u64, runs: usize, shard: Option<&str>) -> i32 {
+/// Why a campaign did not run: bad arguments, or a failed run.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum McError {
+    /// Bad arguments (exit code 2).
+    BadInput(String),
+    /// The campaign failed (exit code 1).
+    Failed(String),
+}
+
+impl std::fmt::Display for McError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::BadInput(m) | Self::Failed(m) => f.write_str(m),
+        }
+    }
+}
+
+/// The settings of a campaign (or of one shard of it) of scenario `s`, checked, with its
+/// tether-retrieval scenario.
+///
+/// # Errors
+/// A scenario that is not a tether retrieval, or bad settings.
+pub fn settings(
+    s: &Scenario,
+    seed: u64,
+    runs: usize,
+    shard: Shard,
+) -> Result<(&TetherRetrieval, McSettings), McError> {
     let Kind::TetherRetrieval(sc) = &s.kind else {
-        eprintln!(
-            "error: --monte-carlo: scenario `{}` is a {}, only tether-retrieval has campaigns",
+        return Err(McError::BadInput(format!(
+            "--monte-carlo: scenario `{}` is a {}, only tether-retrieval has campaigns",
             s.name,
             s.kind.name()
-        );
-        return 2;
+        )));
     };
-    let shard = match shard.map(Shard::parse).transpose() {
-        Ok(v) => v,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return 2;
-        }
-    };
-    let settings = McSettings { shard: shard.unwrap_or(Shard::ALL), ..McSettings::new(runs, seed) };
-    if let Err(e) = settings.validate() {
-        eprintln!("error: --monte-carlo: {e}");
-        return 2;
-    }
-    let mine = settings.shard.runs(runs).count();
-    let bar = indicatif::ProgressBar::new(mine as u64);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} runs, {elapsed} (eta {eta})")
-            .expect("valid template")
-            .progress_chars("=> "),
-    );
-    bar.set_message(format!("{} Monte Carlo", s.name));
-    let rows = match sc.monte_carlo(&settings, &|| bar.inc(1)) {
-        Ok(r) => r,
-        Err(e) => {
-            bar.abandon();
-            eprintln!("error: scenario `{}` Monte Carlo failed: {e}", s.name);
-            return 1;
-        }
-    };
-    bar.finish();
+    let settings = McSettings { shard, ..McSettings::new(runs, seed) };
+    settings.validate().map_err(|e| McError::BadInput(format!("--monte-carlo: {e}")))?;
+    Ok((sc, settings))
+}
+
+/// The rows of a campaign, or of one shard of it (the CLI's and the Python package's one code
+/// path), with what was run; `done` is called after each run.
+///
+/// # Errors
+/// As [`settings`], or a failed campaign.
+pub fn rows(
+    s: &Scenario,
+    seed: u64,
+    runs: usize,
+    shard: Shard,
+    done: &(dyn Fn() + Sync),
+) -> Result<(Campaign, Vec<retrieval_mc::McRow>), McError> {
+    let (sc, settings) = settings(s, seed, runs, shard)?;
+    let rows = sc
+        .monte_carlo(&settings, done)
+        .map_err(|e| McError::Failed(format!("scenario `{}` Monte Carlo failed: {e}", s.name)))?;
     let campaign = Campaign {
         scenario: s.name.clone(),
         seed,
@@ -101,6 +119,35 @@ pub fn run(s: &Scenario, out: &Path, seed: u64, runs: usize, shard: Option<&str>
         dispersion: settings.dispersion,
         delay_s: settings.delay_s,
     };
+    Ok((campaign, rows))
+}
+
+/// Run the campaign; returns the exit code (2 bad arguments, 1 a failed run or write).
+pub fn run(s: &Scenario, out: &Path, seed: u64, runs: usize, shard: Option<&str>) -> i32 {
+    let shard = match shard.map(Shard::parse).transpose() {
+        Ok(v) => v,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return 2;
+        }
+    };
+    let mine = shard.unwrap_or(Shard::ALL).runs(runs).count();
+    let bar = indicatif::ProgressBar::new(mine as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} runs, {elapsed} (eta {eta})")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    bar.set_message(format!("{} Monte Carlo", s.name));
+    let (campaign, rows) = match rows(s, seed, runs, shard.unwrap_or(Shard::ALL), &|| bar.inc(1)) {
+        Ok(r) => r,
+        Err(e) => {
+            bar.abandon();
+            eprintln!("error: {e}");
+            return if matches!(e, McError::BadInput(_)) { 2 } else { 1 };
+        }
+    };
+    bar.finish();
     let dir = folder(out, &s.name, shard);
     if let Err(e) = output(&campaign, &s.text, &rows, shard).commit(&dir) {
         eprintln!("error: writing results: {e}");

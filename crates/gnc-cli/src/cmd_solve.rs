@@ -83,17 +83,51 @@ fn fail(json: bool, msg: &str) -> i32 {
     2
 }
 
-/// Run `gnc solve`; returns the process exit code (0 converged, 3 infeasible or not
-/// converged, 2 bad arguments or output errors).
-pub fn run(args: &SolveArgs) -> i32 {
+/// Why a solve produced no solution.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum SolveError {
+    /// Bad arguments (`bad argument: …`).
+    BadInput(String),
+    /// The solver failed, or the results could not be written.
+    Failed(String),
+}
+
+impl std::fmt::Display for SolveError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::BadInput(m) | Self::Failed(m) => f.write_str(m),
+        }
+    }
+}
+
+/// A finished solve: the object `gnc solve --json` prints and the solution.
+pub struct Solved {
+    /// The `--json` object (`out` is null when nothing was written).
+    pub json: serde_json::Value,
+    /// The solution (node times, states, controls).
+    pub solution: LglSolution<4, 1>,
+}
+
+/// The problem's name (`retrieval` or `deployment`).
+pub fn problem_name(p: SolveProblem) -> &'static str {
+    match p {
+        SolveProblem::Retrieval => "retrieval",
+        SolveProblem::Deployment => "deployment",
+    }
+}
+
+/// Solve as `gnc solve` does (the one code path of the CLI and the Python package), writing
+/// `nodes.csv` and `dense.csv` to the results folder when `write`.
+///
+/// # Errors
+/// Bad arguments, a solver error, or unwritable results.
+pub fn execute(args: &SolveArgs, write: bool) -> Result<Solved, SolveError> {
     let base = match args.problem {
         SolveProblem::Retrieval => TransferProblem::retrieval(),
         SolveProblem::Deployment => TransferProblem::deployment(),
     };
     let problem = TransferProblem { tauf: args.tf, u_max: args.umax, ..base };
-    if let Err(e) = problem.validate() {
-        return fail(args.json, &format!("bad argument: {e}"));
-    }
+    problem.validate().map_err(|e| SolveError::BadInput(format!("bad argument: {e}")))?;
     let lgl = LglSettings {
         nodes: args.nodes,
         form: match args.form {
@@ -101,54 +135,61 @@ pub fn run(args: &SolveArgs) -> i32 {
             SolveForm::Differential => Form::Differential,
         },
     };
-    if let Err(e) = lgl.validate() {
-        return fail(args.json, &format!("bad argument: {e}"));
+    lgl.validate().map_err(|e| SolveError::BadInput(format!("bad argument: {e}")))?;
+    let sol = solve(&problem, lgl, SqpSettings::default()).map_err(|e| SolveError::Failed(e.to_string()))?;
+    let name = problem_name(args.problem);
+    let dir = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("gnc-out/solve-{name}")));
+    if write {
+        let (nodes, dense) = csv(&sol);
+        let mut out = OutputSet::new();
+        out.add("nodes.csv", nodes);
+        out.add("dense.csv", dense);
+        out.commit(&dir).map_err(|e| SolveError::Failed(format!("cannot write results: {e}")))?;
     }
-    let sqp = SqpSettings::default();
-    let sol = match solve(&problem, lgl, sqp) {
+    let json = serde_json::json!({
+        "problem": name,
+        "status": sol.status.to_string(),
+        "cost": sol.cost,
+        "iterations": sol.iterations,
+        "solve_ms": sol.solve_ms,
+        "kkt": sol.kkt(),
+        "primal": sol.report.primal,
+        "dual": sol.report.dual,
+        "compl": sol.report.compl,
+        "max_u": sol.max_abs_u(),
+        "nodes": args.nodes,
+        "tf": args.tf,
+        "umax": args.umax,
+        "out": write.then(|| dir.display().to_string()),
+    });
+    Ok(Solved { json, solution: sol })
+}
+
+/// Run `gnc solve`; returns the process exit code (0 converged, 3 infeasible or not
+/// converged, 2 bad arguments or output errors).
+pub fn run(args: &SolveArgs) -> i32 {
+    let Solved { json, solution: sol } = match execute(args, true) {
         Ok(s) => s,
         Err(e) => return fail(args.json, &e.to_string()),
     };
-    let name = match args.problem {
-        SolveProblem::Retrieval => "retrieval",
-        SolveProblem::Deployment => "deployment",
-    };
-    let dir = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("gnc-out/solve-{name}")));
-    let (nodes, dense) = csv(&sol);
-    let mut out = OutputSet::new();
-    out.add("nodes.csv", nodes);
-    out.add("dense.csv", dense);
-    if let Err(e) = out.commit(&dir) {
-        return fail(args.json, &format!("cannot write results: {e}"));
-    }
-    let max_u = sol.max_abs_u();
     if args.json {
-        let obj = serde_json::json!({
-            "problem": name,
-            "status": sol.status.to_string(),
-            "cost": sol.cost,
-            "iterations": sol.iterations,
-            "solve_ms": sol.solve_ms,
-            "kkt": sol.kkt(),
-            "primal": sol.report.primal,
-            "dual": sol.report.dual,
-            "compl": sol.report.compl,
-            "max_u": max_u,
-            "nodes": args.nodes,
-            "tf": args.tf,
-            "umax": args.umax,
-            "out": dir.display().to_string(),
-        });
-        println!("{obj}");
+        println!("{json}");
     } else {
-        println!("problem      {name} (N = {}, τf = {}, {:?} form)", args.nodes, args.tf, args.form);
+        let dir = json["out"].as_str().unwrap_or_default();
+        println!(
+            "problem      {} (N = {}, τf = {}, {:?} form)",
+            problem_name(args.problem),
+            args.nodes,
+            args.tf,
+            args.form
+        );
         println!("status       {}", sol.status);
         println!("cost J       {:.12e}", sol.cost);
         println!("iterations   {}", sol.iterations);
         println!("solve time   {:.3} ms", sol.solve_ms);
         println!("max KKT res. {:.3e}", sol.kkt());
-        println!("max |u|      {max_u:.6}");
-        println!("results      {}/nodes.csv, dense.csv", dir.display());
+        println!("max |u|      {:.6}", sol.max_abs_u());
+        println!("results      {dir}/nodes.csv, dense.csv");
     }
     if sol.status == Status::Converged { 0 } else { 3 }
 }

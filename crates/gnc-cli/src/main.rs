@@ -3,17 +3,13 @@
 //! Exit codes: 0 success; 1 a run failed; 2 bad input (scenario file, arguments).
 
 mod bench;
-mod cart_pendulum;
-mod cmd_eval;
-mod cmd_merge;
-mod cmd_montecarlo;
 mod cmd_replay;
-mod cmd_solve;
 mod cmd_train;
 mod cmd_validate;
-mod learned;
-mod scenario;
 mod train_ac;
+
+// The jobs the Python package shares live in the library (src/lib.rs).
+use gnc_cli::{cmd_eval, cmd_merge, cmd_montecarlo, cmd_solve, learned, scenario};
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -192,7 +188,7 @@ fn run(
         let seed = seed.unwrap_or(s.seed);
         let dir = out.join(&s.name);
         // The exact input of this run: the scenario text and the seed actually used.
-        let input = format!("# seed used: {seed}\n{}", s.text);
+        let input = scenario::input_text(s, seed);
         if resume
             && std::fs::read_to_string(dir.join("input.toml")).is_ok_and(|old| old == input)
             && let Some(summary) = std::fs::read_to_string(dir.join("summary.json"))
@@ -205,15 +201,8 @@ fn run(
         }
         eprintln!("[{}/{n}] {} ({}) …", i + 1, s.name, s.kind.name());
         let t0 = Instant::now();
-        match s.kind.run(&s.name, seed) {
-            Ok((mut summary, mut files)) => {
-                files.add("input.toml", input);
-                summary.files = files.names();
-                summary.files.push("summary.json".into());
-                files.add(
-                    "summary.json",
-                    serde_json::to_string_pretty(&summary).expect("serialisable") + "\n",
-                );
+        match scenario::run_one(s, seed) {
+            Ok((summary, files)) => {
                 if let Err(e) = files.commit(&dir) {
                     eprintln!("error: writing results: {e}");
                     return ExitCode::from(1);
@@ -221,7 +210,7 @@ fn run(
                 rows.push((summary, t0.elapsed().as_secs_f64(), dir));
             }
             Err(e) => {
-                eprintln!("error: scenario `{}` failed: {e}", s.name);
+                eprintln!("error: {e}");
                 failed = true;
             }
         }

@@ -259,6 +259,27 @@ pub fn load(arg: &str) -> Result<Scenario, LoadError> {
     )))
 }
 
+/// The exact input of a run, as its `input.toml` holds it: the scenario text and the seed used.
+pub fn input_text(s: &Scenario, seed: u64) -> String {
+    format!("# seed used: {seed}\n{}", s.text)
+}
+
+/// Run a scenario as `gnc run` does (the one code path of the CLI and the Python package): its
+/// summary, and every file of its results folder — the kind's own, `input.toml`
+/// ([`input_text`]) and `summary.json` (the summary, whose `files` lists them all).
+///
+/// # Errors
+/// A run that failed: `scenario `NAME` failed: …`.
+pub fn run_one(s: &Scenario, seed: u64) -> Result<(RunSummary, OutputSet), String> {
+    let (mut summary, mut files) =
+        s.kind.run(&s.name, seed).map_err(|e| format!("scenario `{}` failed: {e}", s.name))?;
+    files.add("input.toml", input_text(s, seed));
+    summary.files = files.names();
+    summary.files.push("summary.json".into());
+    files.add("summary.json", serde_json::to_string_pretty(&summary).expect("serialisable") + "\n");
+    Ok((summary, files))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

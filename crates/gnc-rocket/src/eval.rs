@@ -20,6 +20,7 @@ use crate::env::{Env, EnvConfig, EnvError, RocketEnv, TimeLimit};
 use crate::params::Preset;
 use crate::replay::Episode;
 use crate::verdict::{StrictFailure, StrictVerdict, ThesisVerdict};
+use gnc::sim::shard::Shard;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
@@ -136,6 +137,9 @@ pub struct EvalOptions {
     /// A controller built outside this crate (a learned policy); when set it is evaluated
     /// instead of `controller`.
     pub external: Option<ExternalController>,
+    /// Run only this shard of the cases: case position k (0-based, in case order) with
+    /// k mod count = index (default all).
+    pub shard: Shard,
 }
 
 /// The factory of an [`ExternalController`]: one controller per case, for environments of the
@@ -184,6 +188,7 @@ impl Default for EvalOptions {
             threads: 0,
             designs: Designs::default(),
             external: None,
+            shard: Shard::ALL,
         }
     }
 }
@@ -260,6 +265,9 @@ pub struct EvalReport {
     pub cases: Vec<CaseResult>,
     /// Summary.
     pub summary: EvalSummary,
+    /// The shard evaluated (absent for the whole case set).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shard: Option<Shard>,
 }
 
 /// Why an evaluation could not run.
@@ -357,14 +365,21 @@ pub fn run_case(
     Ok((res, times, replay))
 }
 
-/// Evaluate: every case of `opts.cases`, in parallel; the report and the replays (empty unless
+/// Evaluate: every case of `opts.cases` (of `opts.shard`), in parallel; the report and the replays (empty unless
 /// `opts.record`).
 ///
 /// # Errors
 /// The first case (in case order) that could not run.
 pub fn evaluate(opts: &EvalOptions) -> Result<(EvalReport, Vec<Episode>), EvalError> {
     let cfg = opts.env_config();
-    let cases = opts.cases.cases();
+    let cases: Vec<BenchmarkCase> = opts
+        .cases
+        .cases()
+        .into_iter()
+        .enumerate()
+        .filter(|(k, _)| opts.shard.holds(*k))
+        .map(|(_, c)| c)
+        .collect();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(opts.threads)
         .build()
@@ -396,6 +411,7 @@ pub fn evaluate(opts: &EvalOptions) -> Result<(EvalReport, Vec<Episode>), EvalEr
             deck: opts.deck,
             cases: results,
             summary,
+            shard: (opts.shard != Shard::ALL).then_some(opts.shard),
         },
         replays,
     ))

@@ -43,6 +43,7 @@
 //! [`env`](mod@env) (Gymnasium-style API, reset protocols, disturbances, batch), [`cases`] (24
 //! benchmark cases, dispersion), [`verdict`] (verdicts, cost, reward), [`model`] (design model,
 //! linearisations), [`validate`] (against recorded trajectories), [`replay`] (JSON + HTML),
+//! [`render`] (RGB frames of the scene),
 //! [`scenario`] (built-in demos), [`bench`](mod@bench) (`gnc bench` figures).
 #![deny(missing_docs)]
 
@@ -54,6 +55,7 @@ pub mod eval;
 pub mod learning;
 pub mod model;
 pub mod params;
+pub mod render;
 pub mod replay;
 pub mod scenario;
 pub mod validate;

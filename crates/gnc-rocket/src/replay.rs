@@ -79,6 +79,45 @@ pub struct Frame {
     pub contacts: Contacts,
 }
 
+impl Geometry {
+    /// The geometry of `w`'s scene.
+    pub fn of(w: &RocketWorld) -> Self {
+        let (wp, vp) = (w.world_params(), w.vehicle_params());
+        Self {
+            width_m: wp.width_m,
+            height_m: wp.height_m,
+            sea_level_m: wp.sea_level_m,
+            deck_width_m: wp.deck_width_m(),
+            hull_height_m: wp.deck_height_m - wp.sea_level_m,
+            pad_fraction: wp.pad_fraction,
+            body_m: [vp.body_width_m, vp.body_height_m],
+            leg_m: [vp.leg_width_m, vp.leg_length_m],
+            nozzle_m: [vp.nozzle_width_m, vp.nozzle_length_m],
+            side_thruster_height_m: vp.side_thruster_height_m,
+            main_full_n: vp.main_thrust_n,
+            side_full_n: vp.side_thrust_n,
+        }
+    }
+}
+
+impl Frame {
+    /// `w`'s current state, with the engine forces `main_n` and `side_n` (N) of the step that
+    /// ended here.
+    pub fn of(w: &RocketWorld, main_n: f64, side_n: f64) -> Self {
+        Self {
+            t: w.time_s(),
+            body: w.body_pose(),
+            legs: w.leg_poses(),
+            nozzle: w.nozzle_pose(),
+            barge: w.barge_pose(),
+            main_n,
+            side_n,
+            fuel_kg: w.fuel_kg(),
+            contacts: w.contacts(),
+        }
+    }
+}
+
 /// A recorded episode.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -115,49 +154,21 @@ pub enum ReplayError {
 impl Episode {
     /// An episode whose first frame is the world's current state.
     pub fn new(w: &RocketWorld) -> Self {
-        let (wp, vp) = (w.world_params(), w.vehicle_params());
         let mut e = Self {
             version: FORMAT_VERSION,
-            dt_s: wp.dt_s,
-            geometry: Geometry {
-                width_m: wp.width_m,
-                height_m: wp.height_m,
-                sea_level_m: wp.sea_level_m,
-                deck_width_m: wp.deck_width_m(),
-                hull_height_m: wp.deck_height_m - wp.sea_level_m,
-                pad_fraction: wp.pad_fraction,
-                body_m: [vp.body_width_m, vp.body_height_m],
-                leg_m: [vp.leg_width_m, vp.leg_length_m],
-                nozzle_m: [vp.nozzle_width_m, vp.nozzle_length_m],
-                side_thruster_height_m: vp.side_thruster_height_m,
-                main_full_n: vp.main_thrust_n,
-                side_full_n: vp.side_thrust_n,
-            },
+            dt_s: w.world_params().dt_s,
+            geometry: Geometry::of(w),
             frames: Vec::new(),
             label: String::new(),
         };
-        e.frames.push(Self::frame(w, 0.0, 0.0));
+        e.frames.push(Frame::of(w, 0.0, 0.0));
         e
-    }
-
-    fn frame(w: &RocketWorld, main_n: f64, side_n: f64) -> Frame {
-        Frame {
-            t: w.time_s(),
-            body: w.body_pose(),
-            legs: w.leg_poses(),
-            nozzle: w.nozzle_pose(),
-            barge: w.barge_pose(),
-            main_n,
-            side_n,
-            fuel_kg: w.fuel_kg(),
-            contacts: w.contacts(),
-        }
     }
 
     /// Append the world's state after a step (with the forces of that step).
     pub fn record(&mut self, w: &RocketWorld) {
         let t = w.last_thrust();
-        self.frames.push(Self::frame(w, t.main_n, t.side_n));
+        self.frames.push(Frame::of(w, t.main_n, t.side_n));
     }
 
     /// JSON text.

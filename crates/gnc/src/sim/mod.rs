@@ -1,5 +1,6 @@
 //! Closed-loop simulation: the block-diagram harness ([`harness`]), time-series logs and atomic
-//! output files ([`output`]).
+//! output files ([`output`]), campaign shards ([`shard`]).
 
 pub mod harness;
 pub mod output;
+pub mod shard;

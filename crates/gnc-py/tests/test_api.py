@@ -40,8 +40,9 @@ def test_solve_retrieval_equals_the_cli(tmp_path):
 def test_solve_bad_input_raises_with_the_cli_message():
     with pytest.raises(ValueError) as e:
         gnc.solve_retrieval(nodes=1)
-    ref = cli_json("solve", "retrieval", "--nodes", "1")
-    assert ref["status"] == "error" and str(e.value) == ref["error"]
+    p = cli("solve", "retrieval", "--nodes", "1", "--json", check=False)
+    ref = json.loads(p.stdout)
+    assert p.returncode == 2 and ref["status"] == "error" and str(e.value) == ref["error"]
     with pytest.raises(ValueError, match="form"):
         gnc.solve_retrieval(form="spectral")
     with pytest.raises(ValueError):

@@ -18,6 +18,7 @@ import time
 
 import gymnasium
 import numpy as np
+import torch
 from stable_baselines3 import PPO, SAC
 from stable_baselines3.common.env_checker import check_env
 from stable_baselines3.common.env_util import make_vec_env
@@ -44,7 +45,10 @@ def main() -> None:
     p.add_argument("--ppo-steps", type=int, default=20480)
     p.add_argument("--sac-steps", type=int, default=3000)
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--torch-threads", type=int, default=1, help="torch's intra-op threads (default 1: the "
+                   "networks are small, and more threads only contend with the environments)")
     a = p.parse_args()
+    torch.set_num_threads(a.torch_threads)
     check_env(gymnasium.make("gnc/RocketLander-v0").unwrapped)
 
     venv = make_vec_env("gnc/RocketLander-v0", n_envs=8, seed=a.seed)

@@ -108,6 +108,15 @@ fn worker_loop(shared: &Shared, index: usize, sleeping: &AtomicBool) {
     }
 }
 
+/// Why a batch step did not happen.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum StepError {
+    /// Bad actions (a `ValueError`); no copy was stepped.
+    BadInput(String),
+    /// A copy failed (a `RuntimeError`).
+    Failed(String),
+}
+
 /// The copies and the threads that step them.
 pub struct VecLanders {
     shared: Arc<Shared>,
@@ -201,14 +210,18 @@ impl VecLanders {
     /// Step every copy (copies whose episode ended in the previous step are reset instead).
     ///
     /// # Errors
-    /// A non-finite action (then no copy is stepped) or a copy that failed.
-    pub fn step(&mut self, actions: &[[f64; 3]]) -> Result<(), String> {
+    /// Bad actions (then no copy is stepped) or a copy that failed.
+    pub fn step(&mut self, actions: &[[f64; 3]]) -> Result<(), StepError> {
         if actions.len() != self.n {
-            return Err(format!("actions has {} rows, expected num_envs = {}", actions.len(), self.n));
+            return Err(StepError::BadInput(format!(
+                "actions has {} rows, expected num_envs = {}",
+                actions.len(),
+                self.n
+            )));
         }
         for (i, a) in actions.iter().enumerate() {
             if let Some(j) = a.iter().position(|v| !v.is_finite()) {
-                return Err(format!("actions[{i}][{j}] is not finite ({})", a[j]));
+                return Err(StepError::BadInput(format!("actions[{i}][{j}] is not finite ({})", a[j])));
             }
         }
         let mut next = 0;
@@ -240,7 +253,7 @@ impl VecLanders {
         }
         for c in &s.chunks {
             if let Some(e) = lock(c).error.take() {
-                return Err(e);
+                return Err(StepError::Failed(e));
             }
         }
         Ok(())
@@ -389,8 +402,9 @@ impl VecCore {
     fn step<'py>(&mut self, py: Python<'py>, actions: &Bound<'py, PyAny>) -> PyResult<StepOut<'py>> {
         let acts = read_actions(actions)?;
         let envs = &mut self.envs;
-        py.detach(|| envs.step(&acts)).map_err(|e| {
-            if e.starts_with("action") { PyValueError::new_err(e) } else { PyRuntimeError::new_err(e) }
+        py.detach(|| envs.step(&acts)).map_err(|e| match e {
+            StepError::BadInput(m) => PyValueError::new_err(m),
+            StepError::Failed(m) => PyRuntimeError::new_err(m),
         })?;
         let n = self.envs.len();
         let (mut rew, mut term, mut trunc) = (vec![0.0; n], vec![false; n], vec![false; n]);

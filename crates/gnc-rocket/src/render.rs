@@ -195,14 +195,21 @@ mod tests {
         env.reset(Some(0), None).unwrap();
         let w = env.world();
         let g = Geometry::of(w);
-        let mut r = Renderer::new(300, 200, &g).unwrap();
+        let (wpx, hpx) = (600, 400);
+        let mut r = Renderer::new(wpx, hpx, &g).unwrap();
         let off = r.draw_rgb(&Frame::of(w, 0.0, 0.0));
         let on = r.draw_rgb(&Frame::of(w, g.main_full_n, 0.0));
+        // The plume's colour over the sky (85 % opaque), with a margin for anti-aliased edges.
         let orange = |v: &[u8]| {
             v.chunks_exact(3).filter(|p| p[0] > 200 && p[1] > 100 && p[1] < 170 && p[2] < 80).count()
         };
         assert_eq!(orange(&off), 0);
-        assert!(orange(&on) > 20, "{} plume pixels", orange(&on));
+        // At full thrust the plume is a triangle of the nozzle's width and 3 m: its area in
+        // pixels, less the edge pixels (a perimeter of about 6 m, one pixel wide) is the floor.
+        let scale = (f64::from(wpx) / g.width_m).min(f64::from(hpx) / (1.2 * g.height_m));
+        let area = 0.5 * g.nozzle_m[0] * 3.0 * scale * scale;
+        let floor = (area - 6.0 * scale).max(1.0);
+        assert!(orange(&on) as f64 >= floor, "{} plume pixels, area {area:.0}", orange(&on));
         assert!(Renderer::new(0, 10, &g).is_err() && Renderer::new(10, MAX_SIDE_PX + 1, &g).is_err());
     }
 }

@@ -5,13 +5,8 @@
 
 use libfuzzer_sys::fuzz_target;
 
-// The CLI's own modules, compiled into the target (gnc-cli has no library target).
-#[allow(dead_code)]
-#[path = "../../crates/gnc-cli/src/cart_pendulum.rs"]
-mod cart_pendulum;
-#[allow(dead_code)]
-#[path = "../../crates/gnc-cli/src/scenario.rs"]
-mod scenario;
+// The CLI's own parser, through its library target.
+use gnc_cli::scenario;
 
 fuzz_target!(|data: &[u8]| {
     let Ok(text) = std::str::from_utf8(data) else { return };

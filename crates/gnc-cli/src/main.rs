@@ -3,19 +3,15 @@
 //! Exit codes: 0 success; 1 a run failed; 2 bad input (scenario file, arguments).
 
 mod bench;
-mod cart_pendulum;
-mod cmd_eval;
-mod cmd_merge;
-mod cmd_montecarlo;
 mod cmd_replay;
-mod cmd_solve;
 mod cmd_train;
 mod cmd_validate;
-mod learned;
 mod report;
-mod scenario;
 mod suite;
 mod train_ac;
+
+// The jobs the Python package shares live in the library (src/lib.rs).
+use gnc_cli::{cmd_eval, cmd_merge, cmd_montecarlo, cmd_solve, learned, scenario};
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;

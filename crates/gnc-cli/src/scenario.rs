@@ -298,6 +298,19 @@ impl Scenario {
     /// # Errors
     /// [`ExecError::Failed`] (nothing written) or [`ExecError::Write`].
     pub fn execute(&self, seed: u64, dir: &Path) -> Result<RunSummary, ExecError> {
+        let (summary, files) = self.run_files(seed)?;
+        files.commit(dir)?;
+        Ok(summary)
+    }
+
+    /// Run with `seed` as `gnc run` does (the one code path of the CLI and the Python
+    /// package), writing nothing: the summary, and every file of the results folder — the
+    /// kind's own, `input.toml` ([`Scenario::input_text`]) and `summary.json` (the summary,
+    /// whose `files` lists them all).
+    ///
+    /// # Errors
+    /// [`ExecError::Failed`].
+    pub fn run_files(&self, seed: u64) -> Result<(RunSummary, OutputSet), ExecError> {
         let (mut summary, mut files) = self
             .kind
             .run(&self.name, seed)
@@ -306,8 +319,7 @@ impl Scenario {
         summary.files = files.names();
         summary.files.push("summary.json".into());
         files.add("summary.json", serde_json::to_string_pretty(&summary).expect("serialisable") + "\n");
-        files.commit(dir)?;
-        Ok(summary)
+        Ok((summary, files))
     }
 }
 

@@ -206,25 +206,64 @@ fn truth_step(nmpc: &RetrievalNmpc, t: f64, x: &Vector4<f64>, dt: f64) -> Vector
     x + (k1 + (k2 + k3) * 2.0 + k4) * (dt / 6.0)
 }
 
+/// The Fig. 6 loop of the `nmpc.retrieval_update[_rti]` figures (see the module
+/// documentation), one update per [`step`](Self::step): also run by
+/// `examples/nmpc_profile.rs` to count instructions per update under callgrind.
+pub struct Fig6Loop {
+    mode: IterationMode,
+    nmpc: RetrievalNmpc,
+    x0: Vector4<f64>,
+    tauf: f64,
+    dt: f64,
+    t: f64,
+    x: Vector4<f64>,
+}
+
+impl std::fmt::Debug for Fig6Loop {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Fig6Loop").field("mode", &self.mode).field("t", &self.t).finish()
+    }
+}
+
+impl Fig6Loop {
+    /// The loop at τ = 0 with the driver in `mode` (`None` when the setup fails).
+    pub fn new(mode: IterationMode) -> Option<Self> {
+        let p = TransferProblem::retrieval();
+        let x0 = p.x0 + Vector4::from(WARM_PERTURBATION);
+        let dt = TetherParams::default().mean_motion_rad_s();
+        Some(Self { mode, nmpc: fig6_driver(mode)?, x0, tauf: p.tauf, dt, t: 0.0, x: x0 })
+    }
+
+    /// One update and one sample of the truth (from τ = 0 again once τ reached τ_f); the SQP
+    /// iterations of the update (0 when it failed: a failed update keeps the plan in force,
+    /// and the figure times it all the same).
+    pub fn step(&mut self) -> usize {
+        if self.t >= self.tauf
+            && let Some(n) = fig6_driver(self.mode)
+        {
+            (self.nmpc, self.t, self.x) = (n, 0.0, self.x0);
+        }
+        let r = self.nmpc.update(self.t, &self.x).map(|r| r.iterations).unwrap_or(0);
+        self.x = truth_step(&self.nmpc, self.t, &self.x, self.dt);
+        self.t += self.dt;
+        r
+    }
+
+    /// The current time τ and rigid-truth state.
+    pub fn state(&self) -> (f64, Vector4<f64>) {
+        (self.t, self.x)
+    }
+
+    /// The driver's counters.
+    pub fn stats(&self) -> gnc::control::nmpc::NmpcStats {
+        *self.nmpc.stats()
+    }
+}
+
 /// An NMPC update figure (`None` when the setup fails).
 fn nmpc_update(name: &str, mode: IterationMode) -> Option<Figure> {
-    let p = TransferProblem::retrieval();
-    let x0 = p.x0 + Vector4::from(WARM_PERTURBATION);
-    let dt = TetherParams::default().mean_motion_rad_s();
-    let mut nmpc = fig6_driver(mode)?;
-    let (mut t, mut x) = (0.0, x0);
-    Some(time_runs(name, Unit::Ms, BUDGET_NMPC_S, 5, || {
-        if t >= p.tauf
-            && let Some(n) = fig6_driver(mode)
-        {
-            (nmpc, t, x) = (n, 0.0, x0);
-        }
-        // A failed update keeps the plan in force; the figure times it all the same.
-        let r = nmpc.update(t, &x).map(|r| r.iterations).unwrap_or(0);
-        x = truth_step(&nmpc, t, &x, dt);
-        t += dt;
-        r
-    }))
+    let mut lp = Fig6Loop::new(mode)?;
+    Some(time_runs(name, Unit::Ms, BUDGET_NMPC_S, 5, || lp.step()))
 }
 
 #[cfg(test)]

@@ -45,6 +45,19 @@ impl OcpCost<4, 1> for LengthAccelerationCost {
     ) -> S {
         xdot[3] * xdot[3]
     }
+    // L = (Λ″)²: one residual, Λ″ itself.
+    const RESIDUALS: usize = 1;
+    fn residual_with_rates<S: Scalar>(
+        &self,
+        _i: usize,
+        _t: S,
+        _x: &SVector<S, 4>,
+        _u: &SVector<S, 1>,
+        _p: &SVector<S, 0>,
+        xdot: &SVector<S, 4>,
+    ) -> S {
+        xdot[3]
+    }
 }
 
 /// The running cost of the reel form ([`ClassicReelTether`]): the same L = (Λ″)², here the
@@ -65,6 +78,19 @@ impl OcpCost<4, 1> for ReelAccelerationCost {
         xdot: &SVector<S, 4>,
     ) -> S {
         xdot[3] * xdot[3]
+    }
+    // L = (Λ″)²: one residual, Λ″ itself.
+    const RESIDUALS: usize = 1;
+    fn residual_with_rates<S: Scalar>(
+        &self,
+        _i: usize,
+        _t: S,
+        _x: &SVector<S, 4>,
+        _u: &SVector<S, 1>,
+        _p: &SVector<S, 0>,
+        xdot: &SVector<S, 4>,
+    ) -> S {
+        xdot[3]
     }
 }
 

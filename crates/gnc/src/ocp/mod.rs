@@ -145,7 +145,9 @@ pub(crate) fn all_finite(v: &[f64]) -> bool {
 
 pub use dense::{DenseQp, DenseQpSettings, QpStatus, RowKind};
 pub use problem::{NoPath, Ocp, OcpBuilder, OcpCost, ParametricDynamics, PathConstraints};
-pub use sqp::{CondensedNlp, IterationStats, QpBackend, SqpReport, SqpSettings, SqpSolver, Status};
+pub use sqp::{
+    CondensedNlp, IterationStats, QpBackend, RtiHessian, SqpReport, SqpSettings, SqpSolver, Status,
+};
 pub use transcription_lgl::{Form, LglSettings, LglSolution, LglSolver, LglTranscription};
 
 /// Errors of the optimal-control layer: bad settings or problem data, non-finite values from a

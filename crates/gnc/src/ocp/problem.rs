@@ -107,6 +107,26 @@ pub trait OcpCost<const NX: usize, const NU: usize, const NP: usize = 0> {
         let _ = p;
         self.mayer(tf, xf)
     }
+    /// The number of residuals r_i when the running cost is a sum of squares
+    /// L = Σ_i r_i(t, x, u, p, ẋ)² (default 0: not declared one). A least-squares cost lets
+    /// the real-time iteration use the Gauss–Newton Hessian 2 Σ_i ∇r_i ∇r_iᵀ, built from first
+    /// derivatives ([`crate::ocp::SqpSettings::rti_hessian`]).
+    const RESIDUALS: usize = 0;
+    /// Residual i < [`RESIDUALS`](Self::RESIDUALS) of the running cost, given the state rates
+    /// as [`lagrange_with_rates`](Self::lagrange_with_rates); Σ_i r_i² must equal
+    /// `lagrange_with_rates` (default 0).
+    fn residual_with_rates<S: Scalar>(
+        &self,
+        i: usize,
+        t: S,
+        x: &SVector<S, NX>,
+        u: &SVector<S, NU>,
+        p: &SVector<S, NP>,
+        xdot: &SVector<S, NX>,
+    ) -> S {
+        let _ = (i, t, x, u, p, xdot);
+        S::zero()
+    }
 }
 
 /// Path constraints g(t, x, u, p) with `NG` components, bounded componentwise by the problem's

@@ -64,4 +64,17 @@ where
     fn mayer_p<S: Scalar>(&self, tf: S, xf: &SVector<S, NX>, p: &SVector<S, 0>) -> S {
         self.inner.mayer_p(tf, xf, p) + self.penalty(xf)
     }
+    // The penalty is a Mayer term: the running cost, and so its residuals, are the inner's.
+    const RESIDUALS: usize = C::RESIDUALS;
+    fn residual_with_rates<S: Scalar>(
+        &self,
+        i: usize,
+        t: S,
+        x: &SVector<S, NX>,
+        u: &SVector<S, NU>,
+        p: &SVector<S, 0>,
+        xdot: &SVector<S, NX>,
+    ) -> S {
+        self.inner.residual_with_rates(i, t, x, u, p, xdot)
+    }
 }

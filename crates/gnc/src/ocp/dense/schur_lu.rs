@@ -114,7 +114,24 @@ impl SchurLu {
                 let src = faer::MatRef::from_column_major_slice(src, rs, k);
                 faer::linalg::matmul::matmul(dst, faer::Accum::Add, fref(a), src, -1.0, faer::Par::Seq);
             };
-            sub(bv, nv, &self.jvp, bp, np);
+            // b_V −= J_VP b_P over the columns from the first with b_P ≠ 0 on (the dynamics
+            // Jacobian's control columns come first in the SQP's right-hand sides only after
+            // the residual: their b_P is zero when the kinematic rows do not depend on u).
+            let first = (0..k).find(|&c| bp[c * np..(c + 1) * np].iter().any(|&v| v != 0.0));
+            let last = (0..k).rev().find(|&c| bp[c * np..(c + 1) * np].iter().any(|&v| v != 0.0));
+            if let (Some(c0), Some(c1)) = (first, last) {
+                let kk = c1 + 1 - c0;
+                let dst = faer::MatMut::from_column_major_slice_mut(&mut bv[c0 * nv..(c1 + 1) * nv], nv, kk);
+                let src = faer::MatRef::from_column_major_slice(&bp[c0 * np..(c1 + 1) * np], np, kk);
+                faer::linalg::matmul::matmul(
+                    dst,
+                    faer::Accum::Add,
+                    fref(&self.jvp),
+                    src,
+                    -1.0,
+                    faer::Par::Seq,
+                );
+            }
             self.lu.solve_columns(bv, k);
             sub(bp, np, &self.jpv, bv, nv);
         }

@@ -23,6 +23,7 @@ impl SqpSolver {
         if !pr.exact_phase && pr.last_primal <= self.settings.exact_hessian_primal && pr.last_full {
             pr.exact_phase = true;
         }
+        self.gn_on = false;
         if pr.exact_phase {
             nlp.hess_values(&self.y, &self.w, &self.lambda, &self.mu, &mut self.blocks)?;
         } else {
@@ -43,6 +44,93 @@ impl SqpSolver {
         Ok(Some(delta))
     }
 
+    /// The real-time iteration's regularised reduced Hessian with the Gauss–Newton Hessian
+    /// RᵀR + Σ blocks of the NLP (`rti_hessian`): H_r = (RQ)ᵀ(RQ) plus the reduction of the
+    /// nonzero blocks alone, and g_r; returns δ as [`reduced_hessian`](Self::reduced_hessian).
+    /// The caller checks that the NLP offers it.
+    pub(super) fn reduced_hessian_gauss_newton<N: CondensedNlp + ?Sized>(
+        &mut self,
+        nlp: &mut N,
+    ) -> Result<Option<f64>, OcpError> {
+        nlp.gauss_newton_values(&self.y, &self.w, &mut self.gn_rows, &mut self.blocks)?;
+        self.gn_on = true;
+        // (RQ)ᵀ by R's nonzeros as axpys of contiguous rows of Q (from Qᵀ), then one product.
+        self.transpose_q();
+        let nf = self.nf;
+        let nr = self.gn_rows.nrows();
+        let rs = self.gn_rows.as_slice();
+        let qts = self.qt.as_slice();
+        let xs = self.gn_red.as_mut_slice();
+        xs.fill(0.0);
+        for (v, col) in rs.chunks_exact(nr).enumerate() {
+            for (r, &c) in col.iter().enumerate() {
+                if c != 0.0 {
+                    for (d, &q) in xs[r * nf..(r + 1) * nf].iter_mut().zip(&qts[v * nf..(v + 1) * nf]) {
+                        *d += c * q;
+                    }
+                }
+            }
+        }
+        kernels::gemm_nt(&mut self.hr, &self.gn_red, &self.gn_red);
+        self.add_nonzero_blocks();
+        self.symmetrise_hr();
+        self.linear_term();
+        Ok(self.regularize(0.0).map(|(delta, _)| delta))
+    }
+
+    /// H_r += Q_bᵀ H_b Q_b for each element block H_b with a nonzero entry (Q_b: the rows of Q
+    /// on its indices), for Hessians whose blocks are mostly zero.
+    fn add_nonzero_blocks(&mut self) {
+        let nf = self.nf;
+        let ld = self.qbasis.nrows();
+        let qs = self.qbasis.as_slice();
+        for (idx, h) in self.blocks_idx.iter().zip(&self.blocks) {
+            if h.iter().all(|&v| v == 0.0) {
+                continue;
+            }
+            for (a, &ia) in idx.iter().enumerate() {
+                for (b, &ib) in idx.iter().enumerate() {
+                    let c = h[(a, b)];
+                    if c == 0.0 {
+                        continue;
+                    }
+                    // H_r[i, j] += c Q[ia, i] Q[ib, j].
+                    for j in 0..nf {
+                        let cq = c * qs[ib + j * ld];
+                        let col = &mut self.hr.as_mut_slice()[j * nf..(j + 1) * nf];
+                        for (i, v) in col.iter_mut().enumerate() {
+                            *v += qs[ia + i * ld] * cq;
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// `qt` = Qᵀ (rows of Q contiguous).
+    fn transpose_q(&mut self) {
+        let nf = self.nf;
+        let ld = self.qbasis.nrows();
+        let qs = self.qbasis.as_slice();
+        let qts = self.qt.as_mut_slice();
+        for j in 0..nf {
+            for (v, &q) in qs[j * ld..(j + 1) * ld].iter().enumerate() {
+                qts[j + v * nf] = q;
+            }
+        }
+    }
+
+    /// Symmetrise H_r against rounding.
+    fn symmetrise_hr(&mut self) {
+        for i in 0..self.nf {
+            for j in 0..i {
+                let m = 0.5 * (self.hr[(i, j)] + self.hr[(j, i)]);
+                self.hr[(i, j)] = m;
+                self.hr[(j, i)] = m;
+            }
+        }
+    }
+
     /// The element blocks of the objective's Hessian alone (zero multipliers).
     fn objective_hessian<N: CondensedNlp + ?Sized>(&mut self, nlp: &mut N) -> Result<(), OcpError> {
         self.zero_lambda.iter_mut().for_each(|v| *v = 0.0);
@@ -54,16 +142,7 @@ impl SqpSolver {
     /// skipping the blocks' zero entries; then one matrix product Qᵀ (HQ).
     fn reduce_hessian(&mut self) {
         let nf = self.nf;
-        let ld = self.qbasis.nrows();
-        {
-            let qs = self.qbasis.as_slice();
-            let qts = self.qt.as_mut_slice();
-            for j in 0..nf {
-                for (v, &q) in qs[j * ld..(j + 1) * ld].iter().enumerate() {
-                    qts[j + v * nf] = q;
-                }
-            }
-        }
+        self.transpose_q();
         let qts = self.qt.as_slice();
         let hqs = self.hqt.as_mut_slice();
         hqs.fill(0.0);
@@ -81,14 +160,7 @@ impl SqpSolver {
             }
         }
         kernels::gemm_nt(&mut self.hr, &self.qt, &self.hqt);
-        // Symmetrise against rounding.
-        for i in 0..nf {
-            for j in 0..i {
-                let m = 0.5 * (self.hr[(i, j)] + self.hr[(j, i)]);
-                self.hr[(i, j)] = m;
-                self.hr[(j, i)] = m;
-            }
-        }
+        self.symmetrise_hr();
     }
 
     /// Add δI to H_r until a Cholesky factorisation (of H_r + tiny·I) succeeds; returns δ.

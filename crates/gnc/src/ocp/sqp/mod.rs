@@ -66,7 +66,7 @@ pub mod settings;
 mod step;
 mod termination;
 
-pub use settings::{IterationStats, QpBackend, SqpReport, SqpSettings, Status};
+pub use settings::{IterationStats, QpBackend, RtiHessian, SqpReport, SqpSettings, Status};
 
 use crate::ocp::OcpError;
 use crate::ocp::dense::qp::{DenseQp, DenseQpSettings, RowKind};
@@ -118,6 +118,32 @@ pub trait CondensedNlp {
     fn jy_transpose_mul(&self, v: &[f64], out: &mut [f64]) -> bool {
         let _ = (v, out);
         false
+    }
+    /// Rows of the Gauss–Newton factor R of [`gauss_newton_values`](Self::gauss_newton_values)
+    /// (0, the default: not offered, e.g. a cost that is not a sum of squares).
+    fn gauss_newton_rows(&self) -> usize {
+        0
+    }
+    /// A Gauss–Newton approximation of the Lagrangian Hessian at the last
+    /// [`linearize`](Self::linearize)d point (y, w): ∇²ℒ ≈ RᵀR + Σ blocks, R (the
+    /// `gauss_newton_rows()` × (ny + nw) matrix `rows`) the weighted gradients of the running
+    /// cost's residuals, and the element blocks (on [`hess_blocks`](Self::hess_blocks)) the
+    /// exact curvature of the terms that are not least squares (e.g. a Mayer term); the
+    /// constraints' curvature is dropped. Only called when `gauss_newton_rows() > 0`. R's
+    /// nonzero pattern must not change between calls: entries outside it may be left as they
+    /// are (the solver allocates `rows` zeroed).
+    ///
+    /// # Errors
+    /// A non-finite value.
+    fn gauss_newton_values(
+        &mut self,
+        y: &[f64],
+        w: &[f64],
+        rows: &mut DMatrix<f64>,
+        blocks: &mut [DMatrix<f64>],
+    ) -> Result<(), OcpError> {
+        let _ = (y, w, rows, blocks);
+        Ok(())
     }
     /// The Lagrangian Hessian's element structure: each block is a list of indices into
     /// z = (y, w) (y first); the Hessian is the sum of the dense blocks on these indices.
@@ -194,6 +220,12 @@ pub struct SqpSolver {
     zp: DVector<f64>,
     blocks_idx: Vec<Vec<usize>>,
     blocks: Vec<DMatrix<f64>>,
+    // Gauss–Newton Hessian RᵀR + Σ blocks (`rti_hessian`): R, (RQ)ᵀ, and whether the Hessian in
+    // use is this one (then `blocks` hold only the rest).
+    gn_rows: DMatrix<f64>,
+    gn_red: DMatrix<f64>,
+    gn_tmp: Vec<f64>,
+    gn_on: bool,
     hz: Vec<f64>,
     dz: Vec<f64>,
     zero_lambda: Vec<f64>,
@@ -285,6 +317,7 @@ impl SqpSolver {
         let blocks_idx = nlp.hess_blocks();
         let blocks = blocks_idx.iter().map(|b| DMatrix::zeros(b.len(), b.len())).collect();
         let nq = nf + 2 * ng;
+        let nr = nlp.gauss_newton_rows();
         let up_in = whi.iter().map(|v| v.is_finite()).collect();
         let lo_in = wlo.iter().map(|v| v.is_finite()).collect();
         let (qlo, qhi) = (wlo.clone(), whi.clone());
@@ -331,6 +364,10 @@ impl SqpSolver {
             zp: DVector::zeros(ny + nw),
             blocks_idx,
             blocks,
+            gn_rows: DMatrix::zeros(nr, ny + nw),
+            gn_red: DMatrix::zeros(nf, nr),
+            gn_tmp: vec![0.0; nr],
+            gn_on: false,
             hz: vec![0.0; ny + nw],
             dz: vec![0.0; ny + nw],
             zero_lambda: vec![0.0; ny],
@@ -479,6 +516,7 @@ impl SqpSolver {
         self.stats.clear();
         self.stats.reserve(self.settings.max_iter + 1);
         self.tr = f64::INFINITY;
+        self.gn_on = false;
         let f = nlp.eval(&self.y, &self.w, &mut self.c, &mut self.g)?;
         let progress = Progress {
             f,

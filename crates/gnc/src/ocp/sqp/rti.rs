@@ -10,7 +10,7 @@
 //! with the factorised J_y — then the QP's offsets and linear term, the QP, and a full step.
 
 use super::globalisation::l1_violation;
-use super::{CondensedNlp, SqpReport, SqpSolver, Status};
+use super::{CondensedNlp, RtiHessian, SqpReport, SqpSolver, Status};
 use crate::ocp::OcpError;
 
 impl SqpSolver {
@@ -31,11 +31,19 @@ impl SqpSolver {
         if self.condense(nlp).is_none() {
             return Ok(false);
         }
-        if !self.have_duals || self.settings.least_squares_multipliers {
-            self.estimate_lambda(nlp);
-            self.have_duals = true;
-        }
-        self.rti_ready = self.reduced_hessian(nlp, &mut pr)?.is_some();
+        let gauss_newton =
+            self.settings.rti_hessian == RtiHessian::GaussNewton && nlp.gauss_newton_rows() > 0;
+        let delta = if gauss_newton {
+            // No multipliers in this Hessian: λ comes from the step (`rti_feedback`).
+            self.reduced_hessian_gauss_newton(nlp)?
+        } else {
+            if !self.have_duals || self.settings.least_squares_multipliers {
+                self.estimate_lambda(nlp);
+                self.have_duals = true;
+            }
+            self.reduced_hessian(nlp, &mut pr)?
+        };
+        self.rti_ready = delta.is_some();
         Ok(self.rti_ready)
     }
 

@@ -21,6 +21,22 @@ pub enum QpBackend {
     DenseActiveSet,
 }
 
+/// The Hessian of a real-time iteration ([`super::SqpSolver::rti_prepare`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum RtiHessian {
+    /// The exact Lagrangian Hessian (hyper-dual element blocks at the multipliers in hand),
+    /// as the full solve's exact phase.
+    Exact,
+    /// Gauss–Newton when the NLP offers it ([`super::CondensedNlp::gauss_newton_rows`]: a
+    /// running cost declared a sum of squares, [`crate::ocp::OcpCost::RESIDUALS`]): RᵀR from
+    /// the residuals' first derivatives plus the exact curvature of the Mayer term, no
+    /// constraint curvature — positive semidefinite, no multipliers needed, and its reduction
+    /// RQ, (RQ)ᵀ(RQ) is rank-(N + 1) work instead of the full reduced product (acados' RTI
+    /// default). The exact Hessian otherwise. The default.
+    #[default]
+    GaussNewton,
+}
+
 /// Settings of the SQP solver (all fields documented with their default).
 #[derive(Clone, Debug, PartialEq)]
 pub struct SqpSettings {
@@ -97,6 +113,9 @@ pub struct SqpSettings {
     /// (9–42 iterations) against 5 of 9 without it; the differential form's retrieval takes
     /// 12 iterations instead of 10.
     pub trust_region: bool,
+    /// The Hessian of a real-time iteration (default [`RtiHessian::GaussNewton`]); a full
+    /// solve always uses the exact one after its objective-Hessian start.
+    pub rti_hessian: RtiHessian,
 }
 
 impl Default for SqpSettings {
@@ -123,6 +142,7 @@ impl Default for SqpSettings {
             qp_backend: QpBackend::default(),
             equality_augmentation: true,
             trust_region: true,
+            rti_hessian: RtiHessian::default(),
         }
     }
 }

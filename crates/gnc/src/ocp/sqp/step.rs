@@ -29,8 +29,9 @@ impl SqpSolver {
         // Orthonormal basis Q of the null space of J = [J_y J_w]: thin QR of Z = [S; I].
         // (Z itself is badly conditioned for unstable dynamics: S grows like the state
         // transition matrix; Q keeps the reduced QP well scaled.)
-        self.zfull.as_mut_slice().fill(0.0);
+        // (The S rows are all overwritten: clear the E rows only.)
         self.zfull.view_mut((0, 0), (ny, nf)).copy_from(&self.rhs.columns(1, nf));
+        self.zfull.view_mut((ny, 0), (self.nw, nf)).fill(0.0);
         for (jf, &j) in self.free.iter().enumerate() {
             self.zfull[(ny + j, jf)] = 1.0;
         }
@@ -78,9 +79,18 @@ impl SqpSolver {
         self.gr.gemv_tr(1.0, &self.qbasis, &self.vtmp, 0.0);
     }
 
-    /// hz = H dz by the element blocks.
+    /// hz = H dz by the element blocks (plus Rᵀ(R dz) for the Gauss–Newton Hessian).
     pub(super) fn hess_times_dz(&mut self) {
         self.hz.iter_mut().for_each(|v| *v = 0.0);
+        if self.gn_on {
+            let nz = self.ny + self.nw;
+            let dz = nalgebra::DVectorView::from_slice(&self.dz, nz);
+            let mut hz = nalgebra::DVectorViewMut::from_slice(&mut self.hz, nz);
+            let nr = self.gn_rows.nrows();
+            let mut rd = nalgebra::DVectorViewMut::from_slice(&mut self.gn_tmp[..nr], nr);
+            rd.gemv(1.0, &self.gn_rows, &dz, 0.0);
+            hz.gemv_tr(1.0, &self.gn_rows, &rd, 0.0);
+        }
         for (idx, h) in self.blocks_idx.iter().zip(&self.blocks) {
             for (a, &ia) in idx.iter().enumerate() {
                 let mut s = 0.0;
@@ -140,18 +150,28 @@ impl SqpSolver {
     /// `gred` = G Q over the nonzeros of G only (its rows are mostly bounds and terminal
     /// conditions: a few entries each).
     fn reduce_constraint_jacobian(&mut self) {
-        let (ng, nf) = (self.ng, self.nf);
-        let ld = self.qbasis.nrows();
-        let gs = self.gjac.as_slice();
-        let qs = self.qbasis.as_slice();
-        let out = self.gred.as_mut_slice();
-        out.fill(0.0);
-        for v in 0..ld {
-            for (r, &a) in gs[v * ng..(v + 1) * ng].iter().enumerate() {
-                if a != 0.0 {
-                    for j in 0..nf {
-                        out[r + j * ng] += a * qs[v + j * ld];
-                    }
+        sparse_times(&self.gjac, &self.qbasis, &mut self.gred);
+    }
+}
+
+/// out = a q over the nonzeros of a only (a's rows are sparse: bounds, terminal conditions, a
+/// node's residual gradient), column by column of a in the order of q's rows.
+pub(super) fn sparse_times(
+    a: &nalgebra::DMatrix<f64>,
+    q: &nalgebra::DMatrix<f64>,
+    out: &mut nalgebra::DMatrix<f64>,
+) {
+    let (m, nf) = (a.nrows(), q.ncols());
+    let ld = q.nrows();
+    let gs = a.as_slice();
+    let qs = q.as_slice();
+    let out = out.as_mut_slice();
+    out.fill(0.0);
+    for v in 0..ld {
+        for (r, &c) in gs[v * m..(v + 1) * m].iter().enumerate() {
+            if c != 0.0 {
+                for j in 0..nf {
+                    out[r + j * m] += c * qs[v + j * ld];
                 }
             }
         }

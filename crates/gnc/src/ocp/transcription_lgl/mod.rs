@@ -144,6 +144,9 @@ pub struct LglTranscription<M, C, P, const NX: usize, const NU: usize, const NG:
     // Hessian workspace: weights on f and path multipliers per node.
     omega: Vec<SVector<f64, NX>>,
     mu_path: Vec<SVector<f64, NG>>,
+    // Least-squares costs (`OcpCost::RESIDUALS` > 0): ∂r_i/∂(x_k, u_k) per node, residual-major
+    // (NX + NU values each), from the last linearisation (the Gauss–Newton factor's rows).
+    res_grad: Vec<f64>,
     // LU factors of J_y, reused across iterations.
     lu: DenseLu,
     lu_state: LuState,
@@ -262,6 +265,7 @@ where
             ],
             omega: vec![SVector::zeros(); n + 1],
             mu_path: vec![SVector::zeros(); np_nodes],
+            res_grad: vec![0.0; (n + 1) * C::RESIDUALS * (NX + NU)],
             lu: DenseLu::new(n * NX),
             lu_state: LuState::Stale,
             jy: DMatrix::zeros(n * NX, n * NX),

@@ -178,6 +178,58 @@ where
         true
     }
 
+    fn gauss_newton_rows(&self) -> usize {
+        // Residual gradients in x and u only: not with a free final time or parameters.
+        if self.nt == 0 && NP == 0 { (self.n + 1) * C::RESIDUALS } else { 0 }
+    }
+
+    fn gauss_newton_values(
+        &mut self,
+        y: &[f64],
+        w: &[f64],
+        rows: &mut DMatrix<f64>,
+        blocks: &mut [DMatrix<f64>],
+    ) -> Result<(), OcpError> {
+        // Row (k, i): √(2 h w_k) ∇r_i at node k (the quadrature of Σ_i r_i²), from the last
+        // linearisation's dual passes.
+        let nv = NX + NU;
+        let nr = C::RESIDUALS;
+        // The rows' nonzero pattern is fixed (node k's x and u): written in place, the rest
+        // of `rows` stays zero as allocated.
+        for k in 0..=self.n {
+            let s = (2.0 * self.h * self.lgl.weights()[k]).sqrt();
+            for r in 0..nr {
+                let row = k * nr + r;
+                let g = &self.res_grad[row * nv..(row + 1) * nv];
+                for l in 0..NX {
+                    rows[(row, self.xi(k, l))] = s * g[l];
+                }
+                for m in 0..NU {
+                    rows[(row, self.ui(k, m))] = s * g[NX + m];
+                }
+            }
+        }
+        finite(rows.as_slice(), "Gauss–Newton rows")?;
+        // The exact curvature of the Mayer term (x_N only): the rest of the blocks are zero.
+        for blk in blocks.iter_mut() {
+            blk.fill(0.0);
+        }
+        let n = self.n;
+        let x = self.node_x(y, w, n);
+        let (t, p) = (cst::<HyperDual64>(self.t[n]), self.node_p(w).map(HyperDual64::from_re));
+        for a in 0..NX {
+            for b in a..NX {
+                let mut xh = x.map(HyperDual64::from_re);
+                xh[a].eps1 = 1.0;
+                xh[b].eps2 = 1.0;
+                let v = self.ocp.cost.mayer_p(t, &xh, &p).eps1eps2;
+                blocks[n][(a, b)] = v;
+                blocks[n][(b, a)] = v;
+            }
+        }
+        finite(blocks[n].as_slice(), "Mayer Hessian")
+    }
+
     fn hess_blocks(&self) -> Vec<Vec<usize>> {
         (0..=self.n)
             .map(|k| {
@@ -247,6 +299,12 @@ where
         for l in 0..NX {
             grad[self.xi(k, l)] += wk * gl[l];
         }
+        let nv = NX + NU;
+        for r in 0..C::RESIDUALS {
+            let e = eps(&self.ocp.cost.residual_with_rates(r, td, &xd, &ul, &pl, &fx));
+            let o = (k * C::RESIDUALS + r) * nv;
+            self.res_grad[o..o + NX].copy_from_slice(e.as_slice());
+        }
         // Seed u.
         let xl = x.map(DualSVec64::<NU>::from_re);
         let ud = seed(&u);
@@ -263,6 +321,11 @@ where
         let gu = eps(&lu);
         for m in 0..NU {
             grad[self.ui(k, m)] += wk * gu[m];
+        }
+        for r in 0..C::RESIDUALS {
+            let e = eps(&self.ocp.cost.residual_with_rates(r, tu, &xl, &ud, &plu, &fu));
+            let o = (k * C::RESIDUALS + r) * nv + NX;
+            self.res_grad[o..o + NU].copy_from_slice(e.as_slice());
         }
         if NG > 0 {
             let gxv = self.ocp.path.g(td, &xd, &ul, &pl);
@@ -365,9 +428,12 @@ where
 
     /// J_w = ∂c/∂w and J_y = ∂c/∂y (kept for the factorisation) from the nodes' Jacobians.
     fn dynamics_jacobian(&mut self, jw: &mut DMatrix<f64>) {
-        // Column-major slices: these loops run every iteration.
-        jw.as_mut_slice().fill(0.0);
-        self.jy.as_mut_slice().fill(0.0);
+        // Column-major slices: these loops run every iteration. The integral form writes
+        // every entry of J_y (no clearing of its ny² entries first).
+        if self.form == Form::Differential {
+            jw.as_mut_slice().fill(0.0);
+            self.jy.as_mut_slice().fill(0.0);
+        }
         match self.form {
             Form::Integral => self.dynamics_jacobian_integral(jw),
             Form::Differential => self.dynamics_jacobian_differential(jw),
@@ -389,20 +455,30 @@ where
                 }
             }
         };
+        // J_y's column (j, l) has node j's entries only: written, not accumulated.
+        let set = |col: &mut [f64], ic: &[f64], v: [f64; NX]| {
+            for (blk, &ikj) in col.chunks_exact_mut(NX).zip(ic) {
+                for i in 0..NX {
+                    blk[i] = ikj * v[i];
+                }
+            }
+        };
         let jys = self.jy.as_mut_slice();
         for j in 1..=n {
             for l in 0..NX {
                 let v = std::array::from_fn(|i| -h * self.ak[j][(i, l)]);
-                fill(&mut jys[((j - 1) * NX + l) * ny..][..ny], icol(j), v);
+                set(&mut jys[((j - 1) * NX + l) * ny..][..ny], icol(j), v);
             }
         }
         for r in 0..ny {
             jys[r * ny + r] += 1.0;
         }
+        // J_w's X_0 and control columns too (one node each); the final time's and the
+        // parameters' columns sum over the nodes, from zero.
         let jws = jw.as_mut_slice();
         for l in 0..NX {
             let col = &mut jws[l * ny..][..ny];
-            fill(col, icol(0), std::array::from_fn(|i| -h * self.ak[0][(i, l)]));
+            set(col, icol(0), std::array::from_fn(|i| -h * self.ak[0][(i, l)]));
             for blk in col.chunks_exact_mut(NX) {
                 blk[l] -= 1.0;
             }
@@ -410,9 +486,10 @@ where
         for j in 0..=n {
             for m in 0..NU {
                 let v = std::array::from_fn(|i| -h * self.bk[j][(i, m)]);
-                fill(&mut jws[(NX + j * NU + m) * ny..][..ny], icol(j), v);
+                set(&mut jws[(NX + j * NU + m) * ny..][..ny], icol(j), v);
             }
         }
+        jws[(NX + (n + 1) * NU) * ny..].fill(0.0);
         let ip = self.iw_tf() + self.nt;
         for m in 0..NP {
             for j in 0..=n {

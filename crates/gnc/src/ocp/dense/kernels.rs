@@ -51,6 +51,28 @@ pub(crate) fn gemm_sub(dst: &mut DMatrix<f64>, a: &DMatrix<f64>, b: &DMatrix<f64
     faer::linalg::matmul::matmul(fmut(dst), faer::Accum::Add, fref(a), fref(b), -1.0, Par::Seq);
 }
 
+/// y = β y + α a x (faer's SIMD matrix–vector product, sequential; y and x contiguous).
+pub(crate) fn gemv(y: &mut [f64], alpha: f64, a: &DMatrix<f64>, x: &[f64], beta: f64) {
+    let (m, n) = a.shape();
+    let yv = MatMut::from_column_major_slice_mut(y, m, 1);
+    let xv = MatRef::from_column_major_slice(x, n, 1);
+    let accum = if beta == 0.0 {
+        faer::Accum::Replace
+    } else {
+        debug_assert!(beta == 1.0, "gemv accumulates with β = 1 only");
+        faer::Accum::Add
+    };
+    faer::linalg::matmul::matmul(yv, accum, fref(a), xv, alpha, Par::Seq);
+}
+
+/// y = aᵀ x.
+pub(crate) fn gemv_t(y: &mut [f64], a: &DMatrix<f64>, x: &[f64]) {
+    let (m, n) = a.shape();
+    let yv = MatMut::from_column_major_slice_mut(y, n, 1);
+    let xv = MatRef::from_column_major_slice(x, m, 1);
+    faer::linalg::matmul::matmul(yv, faer::Accum::Replace, fref(a).transpose(), xv, 1.0, Par::Seq);
+}
+
 /// In-place Cholesky A = L Lᵀ of a symmetric matrix (lower triangle read, L written there, the
 /// strict upper triangle zeroed). Returns the ratio min L_ii / max L_ii, or `None` when A is
 /// not numerically positive definite (the matrix is then partly overwritten).

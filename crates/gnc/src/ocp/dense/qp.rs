@@ -113,6 +113,8 @@ pub struct DenseQp {
     sigma: Vec<f64>,
     is_active: Vec<bool>,
     anorm: Vec<f64>,
+    // Aᵀ of the current solve (rows of A contiguous).
+    at: Vec<f64>,
     mult: Vec<f64>,
     iterations: usize,
 }
@@ -171,6 +173,7 @@ impl DenseQp {
             sigma: Vec::new(),
             is_active: Vec::new(),
             anorm: Vec::new(),
+            at: Vec::new(),
             mult: Vec::new(),
             iterations: 0,
         })
@@ -250,7 +253,7 @@ impl DenseQp {
             return Ok(status);
         }
         loop {
-            let Some(p) = self.most_violated(a, b, kinds) else {
+            let Some(p) = self.most_violated(b, kinds) else {
                 return Ok(self.finish(QpStatus::Solved, kinds));
             };
             if let Some(status) = self.add_constraint(a, b, kinds, p) {
@@ -271,9 +274,17 @@ impl DenseQp {
         self.sigma.resize(m, 1.0);
         self.is_active.clear();
         self.is_active.resize(m, false);
+        // Aᵀ: the rows of A contiguous, for the slacks of every pricing pass.
+        self.at.clear();
+        self.at.resize(m * n, 0.0);
+        for (k, col) in a.as_slice().chunks_exact(m.max(1)).enumerate().take(n) {
+            for (i, &v) in col.iter().enumerate() {
+                self.at[i * n + k] = v;
+            }
+        }
         self.anorm.clear();
         for i in 0..m {
-            self.anorm.push((0..n).fold(0.0f64, |s, k| s.max(a[(i, k)].abs())));
+            self.anorm.push(self.at[i * n..(i + 1) * n].iter().fold(0.0f64, |s, v| s.max(v.abs())));
         }
     }
 
@@ -294,7 +305,7 @@ impl DenseQp {
             }
             self.set_np(a, i);
             self.directions();
-            let s = self.slack(a, b, i);
+            let s = self.slack(b, i);
             let zn = self.z.dot(&self.np);
             let dd = self.d.norm_squared();
             if zn <= 1e-20 * dd {
@@ -316,7 +327,7 @@ impl DenseQp {
 
     /// The most violated inactive row (in its current orientation), violation scaled by
     /// ‖a_i‖; `None` when every row is satisfied.
-    fn most_violated(&self, a: &DMatrix<f64>, b: &[f64], kinds: &[RowKind]) -> Option<usize> {
+    fn most_violated(&self, b: &[f64], kinds: &[RowKind]) -> Option<usize> {
         let mut p = None;
         let mut worst = 0.0;
         let xmax = self.x.amax();
@@ -324,7 +335,7 @@ impl DenseQp {
             if self.is_active[i] || kinds[i] == RowKind::Eq {
                 continue;
             }
-            let s = self.slack(a, b, i);
+            let s = self.slack(b, i);
             if -s > self.tol(b, i, xmax) {
                 let v = -s / self.anorm[i].max(f64::MIN_POSITIVE);
                 if v > worst {
@@ -357,7 +368,7 @@ impl DenseQp {
             }
             self.set_np(a, p);
             self.directions();
-            let s = self.slack(a, b, p);
+            let s = self.slack(b, p);
             let zn = self.z.dot(&self.np);
             let dd = self.d.norm_squared();
             let t2 = if zn > 1e-20 * dd { (-s / zn).max(0.0) } else { f64::INFINITY };
@@ -429,10 +440,11 @@ impl DenseQp {
     }
 
     /// Row i's slack in its current orientation: σ_i(b_i − a_iᵀx) (≥ 0 when satisfied).
-    fn slack(&self, a: &DMatrix<f64>, b: &[f64], i: usize) -> f64 {
+    fn slack(&self, b: &[f64], i: usize) -> f64 {
         let mut s = b[i];
-        for k in 0..self.n {
-            s -= a[(i, k)] * self.x[k];
+        // A's row i, kept contiguous by `reset` (same order of the sum as along A's row).
+        for (&aik, &xk) in self.at[i * self.n..(i + 1) * self.n].iter().zip(self.x.as_slice()) {
+            s -= aik * xk;
         }
         self.sigma[i] * s
     }
@@ -454,10 +466,12 @@ impl DenseQp {
         let (n, q) = (self.n, self.active.len());
         self.d.gemv_tr(1.0, &self.j, &self.np, 0.0);
         self.z.fill(0.0);
-        for c in q..n {
+        // On J's contiguous columns (the same sums, in the same order, as by entries).
+        let z = self.z.as_mut_slice();
+        for (c, jc) in self.j.as_slice().chunks_exact(n).enumerate().skip(q) {
             let dc = self.d[c];
-            for k in 0..n {
-                self.z[k] += self.j[(k, c)] * dc;
+            for (zk, &jk) in z.iter_mut().zip(jc) {
+                *zk += jk * dc;
             }
         }
         self.rv.clear();
@@ -535,10 +549,13 @@ impl DenseQp {
             let (cc, ss) = (cc / hyp, ss / hyp);
             self.d[c - 1] = hyp;
             self.d[c] = 0.0;
-            for k in 0..n {
-                let (t1, t2) = (self.j[(k, c - 1)], self.j[(k, c)]);
-                self.j[(k, c - 1)] = cc * t1 + ss * t2;
-                self.j[(k, c)] = ss * t1 - cc * t2;
+            // Columns c − 1 and c of J as slices (vectorised; the same arithmetic).
+            let (left, right) = self.j.as_mut_slice().split_at_mut(c * n);
+            let (a, b) = (&mut left[(c - 1) * n..], &mut right[..n]);
+            for (t1, t2) in a.iter_mut().zip(b.iter_mut()) {
+                let (v1, v2) = (*t1, *t2);
+                *t1 = cc * v1 + ss * v2;
+                *t2 = ss * v1 - cc * v2;
             }
         }
         for i in 0..=q {
@@ -579,10 +596,12 @@ impl DenseQp {
                 self.r[(c, col)] = cc * t1 + ss * t2;
                 self.r[(c + 1, col)] = ss * t1 - cc * t2;
             }
-            for i in 0..n {
-                let (t1, t2) = (self.j[(i, c)], self.j[(i, c + 1)]);
-                self.j[(i, c)] = cc * t1 + ss * t2;
-                self.j[(i, c + 1)] = ss * t1 - cc * t2;
+            let (left, right) = self.j.as_mut_slice().split_at_mut((c + 1) * n);
+            let (a, b) = (&mut left[c * n..], &mut right[..n]);
+            for (t1, t2) in a.iter_mut().zip(b.iter_mut()) {
+                let (v1, v2) = (*t1, *t2);
+                *t1 = cc * v1 + ss * v2;
+                *t2 = ss * v1 - cc * v2;
             }
         }
     }

@@ -79,13 +79,15 @@ impl SqpSolver {
     }
 
     /// H_r += Q_bᵀ H_b Q_b for each element block H_b with a nonzero entry (Q_b: the rows of Q
-    /// on its indices), for Hessians whose blocks are mostly zero.
+    /// on its indices), for Hessians whose blocks are mostly zero; notes which are nonzero
+    /// (`block_nz`, for the products with H).
     fn add_nonzero_blocks(&mut self) {
         let nf = self.nf;
         let ld = self.qbasis.nrows();
         let qs = self.qbasis.as_slice();
-        for (idx, h) in self.blocks_idx.iter().zip(&self.blocks) {
-            if h.iter().all(|&v| v == 0.0) {
+        for ((idx, h), nz) in self.blocks_idx.iter().zip(&self.blocks).zip(self.block_nz.iter_mut()) {
+            *nz = h.iter().any(|&v| v != 0.0);
+            if !*nz {
                 continue;
             }
             for (a, &ia) in idx.iter().enumerate() {

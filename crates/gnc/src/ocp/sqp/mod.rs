@@ -226,6 +226,7 @@ pub struct SqpSolver {
     gn_red: DMatrix<f64>,
     gn_tmp: Vec<f64>,
     gn_on: bool,
+    block_nz: Vec<bool>,
     hz: Vec<f64>,
     dz: Vec<f64>,
     zero_lambda: Vec<f64>,
@@ -318,6 +319,7 @@ impl SqpSolver {
         let blocks = blocks_idx.iter().map(|b| DMatrix::zeros(b.len(), b.len())).collect();
         let nq = nf + 2 * ng;
         let nr = nlp.gauss_newton_rows();
+        let nb = blocks_idx.len();
         let up_in = whi.iter().map(|v| v.is_finite()).collect();
         let lo_in = wlo.iter().map(|v| v.is_finite()).collect();
         let (qlo, qhi) = (wlo.clone(), whi.clone());
@@ -368,6 +370,7 @@ impl SqpSolver {
             gn_red: DMatrix::zeros(nf, nr),
             gn_tmp: vec![0.0; nr],
             gn_on: false,
+            block_nz: vec![true; nb],
             hz: vec![0.0; ny + nw],
             dz: vec![0.0; ny + nw],
             zero_lambda: vec![0.0; ny],

@@ -58,15 +58,14 @@ impl SqpSolver {
         for v in 0..ny + nw {
             self.zp[v] = if v < ny { -self.corr[(v, 0)] } else { 0.0 };
         }
-        self.rtmp.gemv_tr(1.0, &self.qbasis, &self.zp, 0.0);
-        self.zp.gemv(-1.0, &self.qbasis, &self.rtmp, 1.0);
+        kernels::gemv_t(self.rtmp.as_mut_slice(), &self.qbasis, self.zp.as_slice());
+        kernels::gemv(self.zp.as_mut_slice(), -1.0, &self.qbasis, self.rtmp.as_slice(), 1.0);
     }
 
     /// dz = zp + Q d, d = the QP's step (`qp_x[..nf]`).
     pub(super) fn step_from_qp(&mut self) {
         self.dz.copy_from_slice(self.zp.as_slice());
-        let mut dz = nalgebra::DVectorViewMut::from_slice(&mut self.dz, self.ny + self.nw);
-        dz.gemv(1.0, &self.qbasis, &nalgebra::DVectorView::from_slice(&self.qp_x[..self.nf], self.nf), 1.0);
+        kernels::gemv(&mut self.dz, 1.0, &self.qbasis, &self.qp_x[..self.nf], 1.0);
     }
 
     /// gr = Qᵀ(∇f + H zp) (overwrites `dz` and `hz`).
@@ -76,22 +75,21 @@ impl SqpSolver {
         for v in 0..self.ny + self.nw {
             self.vtmp[v] = self.grad[v] + self.hz[v];
         }
-        self.gr.gemv_tr(1.0, &self.qbasis, &self.vtmp, 0.0);
+        kernels::gemv_t(self.gr.as_mut_slice(), &self.qbasis, self.vtmp.as_slice());
     }
 
     /// hz = H dz by the element blocks (plus Rᵀ(R dz) for the Gauss–Newton Hessian).
     pub(super) fn hess_times_dz(&mut self) {
         self.hz.iter_mut().for_each(|v| *v = 0.0);
         if self.gn_on {
-            let nz = self.ny + self.nw;
-            let dz = nalgebra::DVectorView::from_slice(&self.dz, nz);
-            let mut hz = nalgebra::DVectorViewMut::from_slice(&mut self.hz, nz);
-            let nr = self.gn_rows.nrows();
-            let mut rd = nalgebra::DVectorViewMut::from_slice(&mut self.gn_tmp[..nr], nr);
-            rd.gemv(1.0, &self.gn_rows, &dz, 0.0);
-            hz.gemv_tr(1.0, &self.gn_rows, &rd, 0.0);
+            kernels::gemv(&mut self.gn_tmp, 1.0, &self.gn_rows, &self.dz, 0.0);
+            kernels::gemv_t(&mut self.hz, &self.gn_rows, &self.gn_tmp);
         }
-        for (idx, h) in self.blocks_idx.iter().zip(&self.blocks) {
+        for ((idx, h), &nz) in self.blocks_idx.iter().zip(&self.blocks).zip(&self.block_nz) {
+            // (The Gauss–Newton Hessian's blocks are mostly zero: those are skipped.)
+            if self.gn_on && !nz {
+                continue;
+            }
             for (a, &ia) in idx.iter().enumerate() {
                 let mut s = 0.0;
                 for (b, &ib) in idx.iter().enumerate() {

@@ -22,7 +22,8 @@
 //! - `nmpc.retrieval_update_rti`: one real-time SQP iteration per update, its feedback phase
 //!   and the preparation of the next update together — all the CPU time of a sample, as
 //!   acados' 151 µs = 82 preparation + 69 feedback (target ≤ 0.15 ms). The feedback phase
-//!   alone (the compute delay) is printed by `examples/nmpc_fig6.rs --rti`.
+//!   alone (the compute delay) is printed by `examples/nmpc_fig6.rs --rti`; instructions per
+//!   update under callgrind come from `examples/nmpc_profile.rs` ([`Fig6Loop`]).
 //!
 //! And the whole loop: `sim.retrieval_fig6`, the wall time of one run of the built-in
 //! `tether-retrieval` scenario (the seed's Fig. 6 case, ≈ 8 840 samples: multibody truth, three

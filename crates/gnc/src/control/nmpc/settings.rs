@@ -34,7 +34,8 @@ pub enum IterationMode {
     /// feedback, at the next update, takes in the measured or predicted state and the fixed
     /// first control, solves the QP and takes the full step. Only the feedback counts in the
     /// compute delay. Its result is used unless the iteration fails (a QP failure or
-    /// non-finite values).
+    /// non-finite values). The Hessian is [`crate::ocp::SqpSettings::rti_hessian`]'s:
+    /// Gauss–Newton for a least-squares running cost by default.
     RealTimeIteration,
 }
 

@@ -8,6 +8,11 @@
 //! known (bounds refreshed, e.g. a measured initial state), takes their change Δ into the
 //! particular solution — zp solves J dz = −c with dz = Δ on the fixed components, one solve
 //! with the factorised J_y — then the QP's offsets and linear term, the QP, and a full step.
+//!
+//! The Hessian is [`super::SqpSettings::rti_hessian`]'s: by default the Gauss–Newton one when
+//! the NLP offers it (a least-squares running cost), which needs no multipliers (the
+//! preparation estimates none) and reduces as (RQ)ᵀ(RQ); else the exact Lagrangian Hessian at
+//! the multipliers in hand, as the full solve's exact phase.
 
 use super::globalisation::l1_violation;
 use super::{CondensedNlp, RtiHessian, SqpReport, SqpSolver, Status};

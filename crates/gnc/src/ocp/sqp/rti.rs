@@ -8,9 +8,14 @@
 //! known (bounds refreshed, e.g. a measured initial state), takes their change Δ into the
 //! particular solution — zp solves J dz = −c with dz = Δ on the fixed components, one solve
 //! with the factorised J_y — then the QP's offsets and linear term, the QP, and a full step.
+//!
+//! The Hessian is [`super::SqpSettings::rti_hessian`]'s: by default the Gauss–Newton one when
+//! the NLP offers it (a least-squares running cost), which needs no multipliers (the
+//! preparation estimates none) and reduces as (RQ)ᵀ(RQ); else the exact Lagrangian Hessian at
+//! the multipliers in hand, as the full solve's exact phase.
 
 use super::globalisation::l1_violation;
-use super::{CondensedNlp, SqpReport, SqpSolver, Status};
+use super::{CondensedNlp, RtiHessian, SqpReport, SqpSolver, Status};
 use crate::ocp::OcpError;
 
 impl SqpSolver {
@@ -31,11 +36,19 @@ impl SqpSolver {
         if self.condense(nlp).is_none() {
             return Ok(false);
         }
-        if !self.have_duals || self.settings.least_squares_multipliers {
-            self.estimate_lambda(nlp);
-            self.have_duals = true;
-        }
-        self.rti_ready = self.reduced_hessian(nlp, &mut pr)?.is_some();
+        let gauss_newton =
+            self.settings.rti_hessian == RtiHessian::GaussNewton && nlp.gauss_newton_rows() > 0;
+        let delta = if gauss_newton {
+            // No multipliers in this Hessian: λ comes from the step (`rti_feedback`).
+            self.reduced_hessian_gauss_newton(nlp)?
+        } else {
+            if !self.have_duals || self.settings.least_squares_multipliers {
+                self.estimate_lambda(nlp);
+                self.have_duals = true;
+            }
+            self.reduced_hessian(nlp, &mut pr)?
+        };
+        self.rti_ready = delta.is_some();
         Ok(self.rti_ready)
     }
 

@@ -29,8 +29,9 @@ impl SqpSolver {
         // Orthonormal basis Q of the null space of J = [J_y J_w]: thin QR of Z = [S; I].
         // (Z itself is badly conditioned for unstable dynamics: S grows like the state
         // transition matrix; Q keeps the reduced QP well scaled.)
-        self.zfull.as_mut_slice().fill(0.0);
+        // (The S rows are all overwritten: clear the E rows only.)
         self.zfull.view_mut((0, 0), (ny, nf)).copy_from(&self.rhs.columns(1, nf));
+        self.zfull.view_mut((ny, 0), (self.nw, nf)).fill(0.0);
         for (jf, &j) in self.free.iter().enumerate() {
             self.zfull[(ny + j, jf)] = 1.0;
         }
@@ -57,15 +58,14 @@ impl SqpSolver {
         for v in 0..ny + nw {
             self.zp[v] = if v < ny { -self.corr[(v, 0)] } else { 0.0 };
         }
-        self.rtmp.gemv_tr(1.0, &self.qbasis, &self.zp, 0.0);
-        self.zp.gemv(-1.0, &self.qbasis, &self.rtmp, 1.0);
+        kernels::gemv_t(self.rtmp.as_mut_slice(), &self.qbasis, self.zp.as_slice());
+        kernels::gemv(self.zp.as_mut_slice(), -1.0, &self.qbasis, self.rtmp.as_slice(), 1.0);
     }
 
     /// dz = zp + Q d, d = the QP's step (`qp_x[..nf]`).
     pub(super) fn step_from_qp(&mut self) {
         self.dz.copy_from_slice(self.zp.as_slice());
-        let mut dz = nalgebra::DVectorViewMut::from_slice(&mut self.dz, self.ny + self.nw);
-        dz.gemv(1.0, &self.qbasis, &nalgebra::DVectorView::from_slice(&self.qp_x[..self.nf], self.nf), 1.0);
+        kernels::gemv(&mut self.dz, 1.0, &self.qbasis, &self.qp_x[..self.nf], 1.0);
     }
 
     /// gr = Qᵀ(∇f + H zp) (overwrites `dz` and `hz`).
@@ -75,13 +75,21 @@ impl SqpSolver {
         for v in 0..self.ny + self.nw {
             self.vtmp[v] = self.grad[v] + self.hz[v];
         }
-        self.gr.gemv_tr(1.0, &self.qbasis, &self.vtmp, 0.0);
+        kernels::gemv_t(self.gr.as_mut_slice(), &self.qbasis, self.vtmp.as_slice());
     }
 
-    /// hz = H dz by the element blocks.
+    /// hz = H dz by the element blocks (plus Rᵀ(R dz) for the Gauss–Newton Hessian).
     pub(super) fn hess_times_dz(&mut self) {
         self.hz.iter_mut().for_each(|v| *v = 0.0);
-        for (idx, h) in self.blocks_idx.iter().zip(&self.blocks) {
+        if self.gn_on {
+            kernels::gemv(&mut self.gn_tmp, 1.0, &self.gn_rows, &self.dz, 0.0);
+            kernels::gemv_t(&mut self.hz, &self.gn_rows, &self.gn_tmp);
+        }
+        for ((idx, h), &nz) in self.blocks_idx.iter().zip(&self.blocks).zip(&self.block_nz) {
+            // (The Gauss–Newton Hessian's blocks are mostly zero: those are skipped.)
+            if self.gn_on && !nz {
+                continue;
+            }
             for (a, &ia) in idx.iter().enumerate() {
                 let mut s = 0.0;
                 for (b, &ib) in idx.iter().enumerate() {
@@ -140,18 +148,28 @@ impl SqpSolver {
     /// `gred` = G Q over the nonzeros of G only (its rows are mostly bounds and terminal
     /// conditions: a few entries each).
     fn reduce_constraint_jacobian(&mut self) {
-        let (ng, nf) = (self.ng, self.nf);
-        let ld = self.qbasis.nrows();
-        let gs = self.gjac.as_slice();
-        let qs = self.qbasis.as_slice();
-        let out = self.gred.as_mut_slice();
-        out.fill(0.0);
-        for v in 0..ld {
-            for (r, &a) in gs[v * ng..(v + 1) * ng].iter().enumerate() {
-                if a != 0.0 {
-                    for j in 0..nf {
-                        out[r + j * ng] += a * qs[v + j * ld];
-                    }
+        sparse_times(&self.gjac, &self.qbasis, &mut self.gred);
+    }
+}
+
+/// out = a q over the nonzeros of a only (a's rows are sparse: bounds, terminal conditions, a
+/// node's residual gradient), column by column of a in the order of q's rows.
+pub(super) fn sparse_times(
+    a: &nalgebra::DMatrix<f64>,
+    q: &nalgebra::DMatrix<f64>,
+    out: &mut nalgebra::DMatrix<f64>,
+) {
+    let (m, nf) = (a.nrows(), q.ncols());
+    let ld = q.nrows();
+    let gs = a.as_slice();
+    let qs = q.as_slice();
+    let out = out.as_mut_slice();
+    out.fill(0.0);
+    for v in 0..ld {
+        for (r, &c) in gs[v * m..(v + 1) * m].iter().enumerate() {
+            if c != 0.0 {
+                for j in 0..nf {
+                    out[r + j * m] += c * qs[v + j * ld];
                 }
             }
         }

@@ -51,10 +51,11 @@ enum Command {
         /// With --monte-carlo: run only shard i of n (runs k with k mod n = i).
         #[arg(long, value_name = "i/n", requires = "monte_carlo")]
         shard: Option<String>,
-        /// The suite: no progress bars or table (errors are still printed).
+        /// No progress bars or table (errors are still printed).
         #[arg(long)]
         quiet: bool,
-        /// The suite: print one JSON summary object on stdout instead of the table.
+        /// Print one JSON summary object on stdout instead of the table: the suite's, or for one
+        /// scenario its `summary.json` (metrics, counts, measured times, files).
         #[arg(long)]
         json: bool,
     },
@@ -116,7 +117,7 @@ fn main() -> ExitCode {
                 }
             };
             match scenario {
-                Some(arg) => run(&arg, &out, seed, resume, preset),
+                Some(arg) => run(&arg, &out, seed, resume, preset, Print { quiet, json }),
                 None => code(suite::run(&suite::SuiteOptions { out, seed, resume, preset, quiet, json })),
             }
         }
@@ -158,12 +159,20 @@ fn code(c: i32) -> ExitCode {
     ExitCode::from(u8::try_from(c).unwrap_or(1))
 }
 
+/// What `gnc run SCENARIO` prints besides errors.
+#[derive(Clone, Copy)]
+struct Print {
+    quiet: bool,
+    json: bool,
+}
+
 fn run(
     arg: &str,
     out: &std::path::Path,
     seed: Option<u64>,
     resume: bool,
     preset: Option<gnc_rocket::params::Preset>,
+    print: Print,
 ) -> ExitCode {
     // Load and validate first: a bad file leaves nothing behind.
     let mut s = match scenario::load(arg) {
@@ -180,12 +189,18 @@ fn run(
     }
     let seed = seed.unwrap_or(s.seed);
     let dir = out.join(&s.name);
-    if resume && s.previous_run(&dir, seed).is_some() {
-        eprintln!("{} — already complete, skipped (--resume)", s.name);
-        println!("{:<22} (unchanged since the last run: {})", s.name, dir.display());
+    if resume && let Some(previous) = s.previous_run(&dir, seed) {
+        if print.json {
+            println!("{previous}");
+        } else if !print.quiet {
+            eprintln!("{} — already complete, skipped (--resume)", s.name);
+            println!("{:<22} (unchanged since the last run: {})", s.name, dir.display());
+        }
         return ExitCode::SUCCESS;
     }
-    eprintln!("{} ({}) …", s.name, s.kind.name());
+    if !print.quiet && !print.json {
+        eprintln!("{} ({}) …", s.name, s.kind.name());
+    }
     let t0 = Instant::now();
     let summary = match s.execute(seed, &dir) {
         Ok(summary) => summary,
@@ -194,6 +209,13 @@ fn run(
             return ExitCode::from(1);
         }
     };
+    if print.json {
+        println!("{}", serde_json::to_string(&summary).expect("serialisable"));
+        return ExitCode::SUCCESS;
+    }
+    if print.quiet {
+        return ExitCode::SUCCESS;
+    }
     println!("{:<22} {:<18} {:>8}  results", "scenario", "kind", "wall s");
     let metrics: Vec<String> = summary.metrics.iter().map(|(k, v)| format!("{k}={v:.4e}")).collect();
     println!(

@@ -389,3 +389,16 @@ fn the_shipped_td3_policy_is_small_and_lands_at_least_22_thesis_cases() {
     assert!(landed >= 22, "thesis verdict {landed}/24");
     std::fs::remove_dir_all(&d).ok();
 }
+
+#[test]
+fn run_one_scenario_json_prints_its_summary_and_nothing_else() {
+    let d = scratch("json1");
+    let o = gnc(&["run", "cart-pendulum", "--json", "--out", "o"], &d);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let printed: serde_json::Value = serde_json::from_slice(&o.stdout).expect("one JSON object");
+    let written: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("o/cart-pendulum/summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(printed, written);
+    assert!(printed["metrics"]["final_x_m"].is_number());
+}

@@ -45,7 +45,8 @@ impl SqpSolver {
     }
 
     /// The real-time iteration's regularised reduced Hessian with the Gauss–Newton Hessian
-    /// RᵀR + Σ blocks of the NLP (`rti_hessian`): H_r = (RQ)ᵀ(RQ) plus the reduction of the
+    /// RᵀR + Σ blocks of the NLP (`rti_hessian`): H_r = (RQ)ᵀ(RQ) (R by its structural
+    /// nonzeros, [`CondensedNlp::gauss_newton_pattern`]) plus the reduction of the
     /// nonzero blocks alone, and g_r; returns δ as [`reduced_hessian`](Self::reduced_hessian).
     /// The caller checks that the NLP offers it.
     pub(super) fn reduced_hessian_gauss_newton<N: CondensedNlp + ?Sized>(
@@ -54,24 +55,23 @@ impl SqpSolver {
     ) -> Result<Option<f64>, OcpError> {
         nlp.gauss_newton_values(&self.y, &self.w, &mut self.gn_rows, &mut self.blocks)?;
         self.gn_on = true;
-        // (RQ)ᵀ by R's nonzeros as axpys of contiguous rows of Q (from Qᵀ), then one product.
-        self.transpose_q();
-        let nf = self.nf;
+        // R Q over R's structural nonzeros, column by column of Q (contiguous), then one
+        // product (RQ)ᵀ(RQ).
         let nr = self.gn_rows.nrows();
         let rs = self.gn_rows.as_slice();
-        let qts = self.qt.as_slice();
-        let xs = self.gn_red.as_mut_slice();
-        xs.fill(0.0);
-        for (v, col) in rs.chunks_exact(nr).enumerate() {
-            for (r, &c) in col.iter().enumerate() {
-                if c != 0.0 {
-                    for (d, &q) in xs[r * nf..(r + 1) * nf].iter_mut().zip(&qts[v * nf..(v + 1) * nf]) {
-                        *d += c * q;
-                    }
-                }
+        for (val, &(r, v)) in self.gn_val.iter_mut().zip(&self.gn_nz) {
+            *val = rs[r + v * nr];
+        }
+        let ld = self.qbasis.nrows();
+        let qs = self.qbasis.as_slice();
+        let rq = self.gn_red.as_mut_slice();
+        rq.fill(0.0);
+        for (out, q) in rq.chunks_exact_mut(nr).zip(qs.chunks_exact(ld)) {
+            for (&c, &(r, v)) in self.gn_val.iter().zip(&self.gn_nz) {
+                out[r] += c * q[v];
             }
         }
-        kernels::gemm_nt(&mut self.hr, &self.gn_red, &self.gn_red);
+        kernels::gemm_tn(&mut self.hr, &self.gn_red, &self.gn_red);
         self.add_nonzero_blocks();
         self.symmetrise_hr();
         self.linear_term();

@@ -145,6 +145,14 @@ pub trait CondensedNlp {
         let _ = (y, w, rows, blocks);
         Ok(())
     }
+    /// The structural nonzeros (row, index into z = (y, w)) of
+    /// [`gauss_newton_values`](Self::gauss_newton_values)' R, each once: the solver reads and
+    /// multiplies by these entries only. The default is every entry (correct for any R, and
+    /// slow); entries that are numerically zero at some point may be listed.
+    fn gauss_newton_pattern(&self) -> Vec<(usize, usize)> {
+        let nz = self.ny() + self.nw();
+        (0..self.gauss_newton_rows()).flat_map(|r| (0..nz).map(move |v| (r, v))).collect()
+    }
     /// The Lagrangian Hessian's element structure: each block is a list of indices into
     /// z = (y, w) (y first); the Hessian is the sum of the dense blocks on these indices.
     fn hess_blocks(&self) -> Vec<Vec<usize>>;
@@ -185,6 +193,9 @@ pub struct SqpSolver {
     /// Per-iteration statistics of the last solve.
     pub stats: Vec<IterationStats>,
     have_duals: bool,
+    // Whether `lambda` holds multipliers of the last solve (not after a Gauss–Newton
+    // real-time iteration, which estimates none).
+    lambda_estimated: bool,
     warm: bool,
     // A real-time iteration prepared and awaiting its feedback phase (`rti`).
     rti_ready: bool,
@@ -220,9 +231,12 @@ pub struct SqpSolver {
     zp: DVector<f64>,
     blocks_idx: Vec<Vec<usize>>,
     blocks: Vec<DMatrix<f64>>,
-    // Gauss–Newton Hessian RᵀR + Σ blocks (`rti_hessian`): R, (RQ)ᵀ, and whether the Hessian in
+    // Gauss–Newton Hessian RᵀR + Σ blocks (`rti_hessian`): R, RQ, and whether the Hessian in
     // use is this one (then `blocks` hold only the rest).
     gn_rows: DMatrix<f64>,
+    // R's structural nonzeros (row, z index) and their values at the last linearisation.
+    gn_nz: Vec<(usize, usize)>,
+    gn_val: Vec<f64>,
     gn_red: DMatrix<f64>,
     gn_tmp: Vec<f64>,
     gn_on: bool,
@@ -323,6 +337,10 @@ impl SqpSolver {
         let up_in = whi.iter().map(|v| v.is_finite()).collect();
         let lo_in = wlo.iter().map(|v| v.is_finite()).collect();
         let (qlo, qhi) = (wlo.clone(), whi.clone());
+        let gn_nz = if nr > 0 { nlp.gauss_newton_pattern() } else { Vec::new() };
+        if let Some(&(r, v)) = gn_nz.iter().find(|&&(r, v)| r >= nr || v >= ny + nw) {
+            return Err(OcpError::Dimension { what: "gauss_newton_pattern entry", expected: nr.max(ny + nw), got: r.max(v) });
+        }
         let mut out = Self {
             settings,
             ny,
@@ -337,6 +355,7 @@ impl SqpSolver {
             nu: vec![0.0; nw],
             stats: Vec::new(),
             have_duals: false,
+            lambda_estimated: true,
             warm: false,
             rti_ready: false,
             wlo,
@@ -367,7 +386,9 @@ impl SqpSolver {
             blocks_idx,
             blocks,
             gn_rows: DMatrix::zeros(nr, ny + nw),
-            gn_red: DMatrix::zeros(nf, nr),
+            gn_val: vec![0.0; gn_nz.len()],
+            gn_nz,
+            gn_red: DMatrix::zeros(nr, nf),
             gn_tmp: vec![0.0; nr],
             gn_on: false,
             block_nz: vec![true; nb],
@@ -417,6 +438,13 @@ impl SqpSolver {
     /// The settings.
     pub fn settings(&self) -> &SqpSettings {
         &self.settings
+    }
+
+    /// Whether [`lambda`](Self::lambda) holds the dynamics multipliers of the last solve:
+    /// `false` after a real-time iteration with the Gauss–Newton Hessian, which needs and
+    /// estimates none (`lambda` is zero then).
+    pub fn lambda_estimated(&self) -> bool {
+        self.lambda_estimated
     }
 
     /// Forget the dual variables (the next solve estimates λ from stationarity and starts with
@@ -518,6 +546,7 @@ impl SqpSolver {
         }
         self.stats.clear();
         self.stats.reserve(self.settings.max_iter + 1);
+        self.lambda_estimated = true;
         self.tr = f64::INFINITY;
         self.gn_on = false;
         let f = nlp.eval(&self.y, &self.w, &mut self.c, &mut self.g)?;

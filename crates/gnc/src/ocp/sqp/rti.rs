@@ -57,7 +57,8 @@ impl SqpSolver {
     /// has one iteration, status [`Status::MaxIterations`] (a real-time iteration certifies
     /// nothing; [`Status::NumericalError`] when the QP fails), the objective and primal
     /// residual at the new point; the dual and complementarity residuals are not evaluated
-    /// (+∞).
+    /// (+∞). With the Gauss–Newton Hessian no dynamics multipliers are estimated
+    /// ([`lambda_estimated`](SqpSolver::lambda_estimated) is `false` after it).
     ///
     /// # Errors
     /// [`OcpError::InvalidSettings`] (`rti`) without a prepared iteration; non-finite values
@@ -89,7 +90,14 @@ impl SqpSolver {
         let Some(qp_iters) = self.solve_qp_screened(0.0)? else { return Ok(report) };
         self.multipliers_from_qp();
         self.step_from_qp();
-        self.step_multipliers(nlp);
+        // The Gauss–Newton Hessian needs no λ, so none is estimated (a J_yᵀ solve saved);
+        // the exact one takes λ of the step into the next preparation.
+        let gauss_newton = self.gn_on;
+        if gauss_newton {
+            self.lam_step.iter_mut().for_each(|v| *v = 0.0);
+        } else {
+            self.step_multipliers(nlp);
+        }
         let (ny, nw) = (self.ny, self.nw);
         for v in 0..ny {
             self.yt[v] = self.y[v] + self.dz[v];
@@ -99,6 +107,10 @@ impl SqpSolver {
         }
         let f = nlp.eval(&self.yt, &self.wt, &mut self.ct, &mut self.gt)?;
         self.accept_trial();
+        if gauss_newton {
+            self.have_duals = false;
+            self.lambda_estimated = false;
+        }
         let mc = self.c.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let (_, mg) = l1_violation(&self.g, &self.glo, &self.ghi);
         let (_, mw) = l1_violation(&self.w, &self.wlo, &self.whi);

@@ -82,8 +82,14 @@ impl SqpSolver {
     pub(super) fn hess_times_dz(&mut self) {
         self.hz.iter_mut().for_each(|v| *v = 0.0);
         if self.gn_on {
-            kernels::gemv(&mut self.gn_tmp, 1.0, &self.gn_rows, &self.dz, 0.0);
-            kernels::gemv_t(&mut self.hz, &self.gn_rows, &self.gn_tmp);
+            // Rᵀ(R dz) over R's structural nonzeros (values from the last Hessian).
+            self.gn_tmp.iter_mut().for_each(|v| *v = 0.0);
+            for (&c, &(r, v)) in self.gn_val.iter().zip(&self.gn_nz) {
+                self.gn_tmp[r] += c * self.dz[v];
+            }
+            for (&c, &(r, v)) in self.gn_val.iter().zip(&self.gn_nz) {
+                self.hz[v] += c * self.gn_tmp[r];
+            }
         }
         for ((idx, h), &nz) in self.blocks_idx.iter().zip(&self.blocks).zip(&self.block_nz) {
             // (The Gauss–Newton Hessian's blocks are mostly zero: those are skipped.)

@@ -183,6 +183,19 @@ where
         if self.nt == 0 && NP == 0 { (self.n + 1) * C::RESIDUALS } else { 0 }
     }
 
+    fn gauss_newton_pattern(&self) -> Vec<(usize, usize)> {
+        // Row (k, i): node k's x and u (as `gauss_newton_values` writes them).
+        let nr = C::RESIDUALS;
+        let mut out = Vec::with_capacity((self.n + 1) * nr * (NX + NU));
+        for k in 0..=self.n {
+            for r in 0..nr {
+                out.extend((0..NX).map(|l| (k * nr + r, self.xi(k, l))));
+                out.extend((0..NU).map(|m| (k * nr + r, self.ui(k, m))));
+            }
+        }
+        out
+    }
+
     fn gauss_newton_values(
         &mut self,
         y: &[f64],

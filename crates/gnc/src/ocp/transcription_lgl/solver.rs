@@ -35,7 +35,9 @@ pub struct LglSolution<const NX: usize, const NU: usize, const NP: usize = 0> {
     pub u: Vec<SVector<f64, NU>>,
     /// Per-iteration statistics.
     pub stats: Vec<IterationStats>,
-    /// Multipliers of the dynamics equations (x_1..x_N node-major).
+    /// Multipliers of the dynamics equations (x_1..x_N node-major); empty after a real-time
+    /// iteration with the Gauss–Newton Hessian, which estimates none (a warm start from such
+    /// a solution estimates λ afresh).
     pub lambda: Vec<f64>,
     /// Multipliers of the general constraints (terminal, path, state bounds).
     pub mu: Vec<f64>,
@@ -355,7 +357,7 @@ where
             x,
             u,
             stats: self.sqp.stats.clone(),
-            lambda: self.sqp.lambda.clone(),
+            lambda: if self.sqp.lambda_estimated() { self.sqp.lambda.clone() } else { Vec::new() },
             mu: self.sqp.mu.clone(),
             nu: self.sqp.nu.clone(),
             bary: self.tr.lgl().bary_weights().to_vec(),

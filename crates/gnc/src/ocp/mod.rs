@@ -146,7 +146,7 @@ pub(crate) fn all_finite(v: &[f64]) -> bool {
 pub use dense::{DenseQp, DenseQpSettings, QpStatus, RowKind};
 pub use problem::{NoPath, Ocp, OcpBuilder, OcpCost, ParametricDynamics, PathConstraints};
 pub use sqp::{
-    CondensedNlp, IterationStats, QpBackend, RtiHessian, SqpReport, SqpSettings, SqpSolver, Status,
+    CondensedNlp, IterationStats, QpBackend, RtiBasis, RtiHessian, SqpReport, SqpSettings, SqpSolver, Status,
 };
 pub use transcription_lgl::{Form, LglSettings, LglSolution, LglSolver, LglTranscription};
 

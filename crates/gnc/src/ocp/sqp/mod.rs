@@ -66,7 +66,7 @@ pub mod settings;
 mod step;
 mod termination;
 
-pub use settings::{IterationStats, QpBackend, RtiHessian, SqpReport, SqpSettings, Status};
+pub use settings::{IterationStats, QpBackend, RtiBasis, RtiHessian, SqpReport, SqpSettings, Status};
 
 use crate::ocp::OcpError;
 use crate::ocp::dense::qp::{DenseQp, DenseQpSettings, RowKind};
@@ -196,6 +196,9 @@ pub struct SqpSolver {
     // Whether `lambda` holds multipliers of the last solve (not after a Gauss–Newton
     // real-time iteration, which estimates none).
     lambda_estimated: bool,
+    // The null-space basis in use is Z itself (`RtiBasis::Coordinate`, real-time iterations
+    // only), not an orthonormal one.
+    coordinate_basis: bool,
     warm: bool,
     // A real-time iteration prepared and awaiting its feedback phase (`rti`).
     rti_ready: bool,
@@ -356,6 +359,7 @@ impl SqpSolver {
             stats: Vec::new(),
             have_duals: false,
             lambda_estimated: true,
+            coordinate_basis: false,
             warm: false,
             rti_ready: false,
             wlo,
@@ -547,6 +551,7 @@ impl SqpSolver {
         self.stats.clear();
         self.stats.reserve(self.settings.max_iter + 1);
         self.lambda_estimated = true;
+        self.coordinate_basis = false;
         self.tr = f64::INFINITY;
         self.gn_on = false;
         let f = nlp.eval(&self.y, &self.w, &mut self.c, &mut self.g)?;

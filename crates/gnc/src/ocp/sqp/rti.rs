@@ -15,7 +15,7 @@
 //! the multipliers in hand, as the full solve's exact phase.
 
 use super::globalisation::l1_violation;
-use super::{CondensedNlp, RtiHessian, SqpReport, SqpSolver, Status};
+use super::{CondensedNlp, RtiBasis, RtiHessian, SqpReport, SqpSolver, Status};
 use crate::ocp::OcpError;
 
 impl SqpSolver {
@@ -30,6 +30,7 @@ impl SqpSolver {
     pub fn rti_prepare<N: CondensedNlp + ?Sized>(&mut self, nlp: &mut N) -> Result<bool, OcpError> {
         self.rti_ready = false;
         let (mut pr, _) = self.start(nlp)?;
+        self.coordinate_basis = self.settings.rti_basis == RtiBasis::Coordinate;
         if !nlp.linearize(&self.y, &self.w, &mut self.grad, &mut self.jw, &mut self.gjac)? {
             return Ok(false);
         }

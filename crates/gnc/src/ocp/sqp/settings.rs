@@ -37,6 +37,26 @@ pub enum RtiHessian {
     GaussNewton,
 }
 
+/// The null-space basis of a real-time iteration's condensed QP
+/// ([`super::SqpSolver::rti_prepare`]). Both span the null space of J = [J_y J_w], so the
+/// step is the same up to rounding whenever the reduced Hessian needs no regularisation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum RtiBasis {
+    /// An orthonormal basis Q (CholeskyQR2 of Z, as the full solve uses): the reduced QP as
+    /// well scaled as the Hessian itself.
+    Orthonormal,
+    /// Z = [−J_y⁻¹J_w; E] itself (E: the free components of w) and the particular solution
+    /// with zero change in w: the QP's variables are the changes of the free independent
+    /// variables — acados' full condensing. No orthonormalisation (a Gram product, its
+    /// Cholesky, a triangular solve and the projections of the particular solution saved),
+    /// and the bounds on w are coordinate rows. The reduced Hessian's condition number grows
+    /// with cond(Z)² (Z's columns are the sensitivities of the trajectory to each free
+    /// variable); well within double precision for horizons over which the linearised
+    /// dynamics do not grow by more than ~10⁴. The default.
+    #[default]
+    Coordinate,
+}
+
 /// Settings of the SQP solver (all fields documented with their default).
 #[derive(Clone, Debug, PartialEq)]
 pub struct SqpSettings {
@@ -116,6 +136,9 @@ pub struct SqpSettings {
     /// The Hessian of a real-time iteration (default [`RtiHessian::GaussNewton`]); a full
     /// solve always uses the exact one after its objective-Hessian start.
     pub rti_hessian: RtiHessian,
+    /// The null-space basis of a real-time iteration (default [`RtiBasis::Coordinate`]); a
+    /// full solve always uses the orthonormal one.
+    pub rti_basis: RtiBasis,
 }
 
 impl Default for SqpSettings {
@@ -143,6 +166,7 @@ impl Default for SqpSettings {
             equality_augmentation: true,
             trust_region: true,
             rti_hessian: RtiHessian::default(),
+            rti_basis: RtiBasis::default(),
         }
     }
 }

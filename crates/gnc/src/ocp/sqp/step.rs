@@ -30,12 +30,16 @@ impl SqpSolver {
         // (Z itself is badly conditioned for unstable dynamics: S grows like the state
         // transition matrix; Q keeps the reduced QP well scaled.)
         // (The S rows are all overwritten: clear the E rows only.)
-        self.zfull.view_mut((0, 0), (ny, nf)).copy_from(&self.rhs.columns(1, nf));
-        self.zfull.view_mut((ny, 0), (self.nw, nf)).fill(0.0);
+        // (A real-time iteration may take Z itself, `RtiBasis::Coordinate`.)
+        let z = if self.coordinate_basis { &mut self.qbasis } else { &mut self.zfull };
+        z.view_mut((0, 0), (ny, nf)).copy_from(&self.rhs.columns(1, nf));
+        z.view_mut((ny, 0), (self.nw, nf)).fill(0.0);
         for (jf, &j) in self.free.iter().enumerate() {
-            self.zfull[(ny + j, jf)] = 1.0;
+            z[(ny + j, jf)] = 1.0;
         }
-        self.null_space_basis();
+        if !self.coordinate_basis {
+            self.null_space_basis();
+        }
         if !crate::ocp::all_finite(self.qbasis.as_slice()) {
             return None;
         }
@@ -52,11 +56,14 @@ impl SqpSolver {
     }
 
     /// From `corr` = J_y⁻¹·(residual) (overwritten by the solve), the minimum-norm particular
-    /// solution zp = za − Q Qᵀ za with za = (−corr, 0).
+    /// solution zp = za − Q Qᵀ za with za = (−corr, 0); za itself with the coordinate basis.
     pub(super) fn offsets_from_corr(&mut self) {
         let (ny, nw) = (self.ny, self.nw);
         for v in 0..ny + nw {
             self.zp[v] = if v < ny { -self.corr[(v, 0)] } else { 0.0 };
+        }
+        if self.coordinate_basis {
+            return;
         }
         kernels::gemv_t(self.rtmp.as_mut_slice(), &self.qbasis, self.zp.as_slice());
         kernels::gemv(self.zp.as_mut_slice(), -1.0, &self.qbasis, self.rtmp.as_slice(), 1.0);

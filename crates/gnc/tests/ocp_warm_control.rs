@@ -3,7 +3,9 @@
 //! start that holds the end values past the previous horizon (`solve_warm_held`).
 
 use gnc::dynamics::Dynamics;
-use gnc::ocp::{LglSettings, LglSolver, NoPath, Ocp, OcpCost, OcpError, SqpSettings, Status};
+use gnc::ocp::{
+    LglSettings, LglSolver, NoPath, Ocp, OcpCost, OcpError, RtiBasis, RtiHessian, SqpSettings, Status,
+};
 use gnc::scalar::Scalar;
 use nalgebra::{SVector, Vector1, Vector2};
 
@@ -24,14 +26,39 @@ impl OcpCost<2, 1> for Energy {
     }
 }
 
+/// The same ∫ u² dt declared a sum of squares (r = u), for the Gauss–Newton Hessian.
+#[derive(Clone, Copy)]
+struct EnergyResidual;
+impl OcpCost<2, 1> for EnergyResidual {
+    const RESIDUALS: usize = 1;
+    fn lagrange<S: Scalar>(&self, _t: S, _x: &SVector<S, 2>, u: &SVector<S, 1>) -> S {
+        u[0] * u[0]
+    }
+    fn residual_with_rates<S: Scalar>(
+        &self,
+        _i: usize,
+        _t: S,
+        _x: &SVector<S, 2>,
+        u: &SVector<S, 1>,
+        _p: &SVector<S, 0>,
+        _xdot: &SVector<S, 2>,
+    ) -> S {
+        u[0]
+    }
+}
+
 fn solver() -> LglSolver<Di, Energy, NoPath, 2, 1, 0> {
-    let ocp = Ocp::builder(Di, Energy)
+    solver_with(Energy, SqpSettings::default())
+}
+
+fn solver_with<C: OcpCost<2, 1>>(cost: C, sqp: SqpSettings) -> LglSolver<Di, C, NoPath, 2, 1, 0> {
+    let ocp = Ocp::builder(Di, cost)
         .horizon(0.0, 1.0)
         .initial_state(Vector2::new(0.0, 0.0))
         .terminal_state(Vector2::new(1.0, 0.0))
         .build()
         .unwrap();
-    LglSolver::new(ocp, LglSettings { nodes: 10, ..Default::default() }, SqpSettings::default()).unwrap()
+    LglSolver::new(ocp, LglSettings { nodes: 10, ..Default::default() }, sqp).unwrap()
 }
 
 #[test]
@@ -77,24 +104,50 @@ fn the_held_warm_start_equals_the_plain_one_inside_the_old_horizon() {
 #[test]
 fn one_real_time_iteration_solves_a_linear_quadratic_problem_for_the_measured_state() {
     // Linear dynamics, quadratic cost: the prepared Newton step with the measured initial
-    // state taken in at feedback is the exact optimum for that state.
-    let mut s = solver();
+    // state taken in at feedback is the exact optimum for that state — with the exact or the
+    // Gauss–Newton Hessian (equal here) and either null-space basis (the same step).
+    fn check<C: OcpCost<2, 1>>(mut s: LglSolver<Di, C, NoPath, 2, 1, 0>, what: &str) {
+        let prev = s.solve_cold().unwrap();
+        s.set_horizon(0.2, 1.0).unwrap();
+        // Prepared for the expected state, fed back the measured one.
+        s.set_initial_state(&prev.state_at(0.2)).unwrap();
+        assert!(s.rti_prepare(&prev).unwrap(), "{what}");
+        let measured = prev.state_at(0.2) + Vector2::new(0.05, -0.1);
+        let rti = s.rti_feedback(&measured).unwrap();
+        assert_eq!(rti.status, Status::MaxIterations, "{what}");
+        assert_eq!(rti.x[0], measured, "{what}");
+        let exact = s.solve_cold().unwrap();
+        assert_eq!(exact.status, Status::Converged, "{what}");
+        assert!((rti.cost - exact.cost).abs() <= 1e-9 * exact.cost, "{what}: {} vs {}", rti.cost, exact.cost);
+        for (a, b) in rti.u.iter().zip(&exact.u) {
+            assert!((a - b).amax() <= 1e-8 * exact.max_abs_u(), "{what}: {a} vs {b}");
+        }
+        assert!(rti.report.primal <= 1e-12, "{what}");
+        // A feedback needs a preparation.
+        assert!(matches!(s.rti_feedback(&measured), Err(OcpError::InvalidSettings { field: "rti", .. })));
+    }
+    for basis in [RtiBasis::Orthonormal, RtiBasis::Coordinate] {
+        for hessian in [RtiHessian::Exact, RtiHessian::GaussNewton] {
+            let sqp = SqpSettings { rti_basis: basis, rti_hessian: hessian, ..Default::default() };
+            check(solver_with(Energy, sqp.clone()), &format!("{basis:?}, {hessian:?}, no residuals"));
+            check(solver_with(EnergyResidual, sqp), &format!("{basis:?}, {hessian:?}, residuals"));
+        }
+    }
+}
+
+#[test]
+fn a_gauss_newton_real_time_iteration_estimates_no_dynamics_multipliers() {
+    let sqp = SqpSettings { rti_hessian: RtiHessian::GaussNewton, ..Default::default() };
+    let mut s = solver_with(EnergyResidual, sqp);
     let prev = s.solve_cold().unwrap();
+    assert!(!prev.lambda.is_empty());
     s.set_horizon(0.2, 1.0).unwrap();
-    // Prepared for the expected state, fed back the measured one.
     s.set_initial_state(&prev.state_at(0.2)).unwrap();
     assert!(s.rti_prepare(&prev).unwrap());
-    let measured = prev.state_at(0.2) + Vector2::new(0.05, -0.1);
-    let rti = s.rti_feedback(&measured).unwrap();
-    assert_eq!(rti.status, Status::MaxIterations);
-    assert_eq!(rti.x[0], measured);
-    let exact = s.solve_cold().unwrap();
-    assert_eq!(exact.status, Status::Converged);
-    assert!((rti.cost - exact.cost).abs() <= 1e-9 * exact.cost, "{} vs {}", rti.cost, exact.cost);
-    for (a, b) in rti.u.iter().zip(&exact.u) {
-        assert!((a - b).amax() <= 1e-8 * exact.max_abs_u(), "{a} vs {b}");
-    }
-    assert!(rti.report.primal <= 1e-12);
-    // A feedback needs a preparation.
-    assert!(matches!(s.rti_feedback(&measured), Err(OcpError::InvalidSettings { field: "rti", .. })));
+    let rti = s.rti_feedback(&prev.state_at(0.2)).unwrap();
+    assert!(rti.lambda.is_empty());
+    // A full solve warm-started from it estimates λ afresh and converges.
+    let warm = s.solve_warm(&rti).unwrap();
+    assert_eq!(warm.status, Status::Converged);
+    assert_eq!(warm.lambda.len(), prev.lambda.len());
 }

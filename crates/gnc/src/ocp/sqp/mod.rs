@@ -342,7 +342,11 @@ impl SqpSolver {
         let (qlo, qhi) = (wlo.clone(), whi.clone());
         let gn_nz = if nr > 0 { nlp.gauss_newton_pattern() } else { Vec::new() };
         if let Some(&(r, v)) = gn_nz.iter().find(|&&(r, v)| r >= nr || v >= ny + nw) {
-            return Err(OcpError::Dimension { what: "gauss_newton_pattern entry", expected: nr.max(ny + nw), got: r.max(v) });
+            return Err(OcpError::Dimension {
+                what: "gauss_newton_pattern entry",
+                expected: nr.max(ny + nw),
+                got: r.max(v),
+            });
         }
         let mut out = Self {
             settings,

@@ -65,10 +65,14 @@ impl SqpSolver {
         let ld = self.qbasis.nrows();
         let qs = self.qbasis.as_slice();
         let rq = self.gn_red.as_mut_slice();
-        rq.fill(0.0);
         for (out, q) in rq.chunks_exact_mut(nr).zip(qs.chunks_exact(ld)) {
-            for (&c, &(r, v)) in self.gn_val.iter().zip(&self.gn_nz) {
-                out[r] += c * q[v];
+            for (r, o) in out.iter_mut().enumerate() {
+                let (a, b) = (self.gn_row_ptr[r], self.gn_row_ptr[r + 1]);
+                let mut s = 0.0;
+                for (&c, &(_, v)) in self.gn_val[a..b].iter().zip(&self.gn_nz[a..b]) {
+                    s += c * q[v];
+                }
+                *o = s;
             }
         }
         kernels::gemm_tn(&mut self.hr, &self.gn_red, &self.gn_red);

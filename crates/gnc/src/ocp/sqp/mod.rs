@@ -237,9 +237,11 @@ pub struct SqpSolver {
     // Gauss–Newton Hessian RᵀR + Σ blocks (`rti_hessian`): R, RQ, and whether the Hessian in
     // use is this one (then `blocks` hold only the rest).
     gn_rows: DMatrix<f64>,
-    // R's structural nonzeros (row, z index) and their values at the last linearisation.
+    // R's structural nonzeros (row, z index), sorted, their values at the last linearisation,
+    // and where each row starts in them (compressed rows).
     gn_nz: Vec<(usize, usize)>,
     gn_val: Vec<f64>,
+    gn_row_ptr: Vec<usize>,
     gn_red: DMatrix<f64>,
     gn_tmp: Vec<f64>,
     gn_on: bool,
@@ -340,13 +342,23 @@ impl SqpSolver {
         let up_in = whi.iter().map(|v| v.is_finite()).collect();
         let lo_in = wlo.iter().map(|v| v.is_finite()).collect();
         let (qlo, qhi) = (wlo.clone(), whi.clone());
-        let gn_nz = if nr > 0 { nlp.gauss_newton_pattern() } else { Vec::new() };
+        let mut gn_nz = if nr > 0 { nlp.gauss_newton_pattern() } else { Vec::new() };
         if let Some(&(r, v)) = gn_nz.iter().find(|&&(r, v)| r >= nr || v >= ny + nw) {
             return Err(OcpError::Dimension {
                 what: "gauss_newton_pattern entry",
                 expected: nr.max(ny + nw),
                 got: r.max(v),
             });
+        }
+        // Row by row (compressed rows: a row's products sum in a register).
+        gn_nz.sort_unstable();
+        gn_nz.dedup();
+        let mut gn_row_ptr = vec![0; nr + 1];
+        for &(r, _) in &gn_nz {
+            gn_row_ptr[r + 1] += 1;
+        }
+        for r in 0..nr {
+            gn_row_ptr[r + 1] += gn_row_ptr[r];
         }
         let mut out = Self {
             settings,
@@ -396,6 +408,7 @@ impl SqpSolver {
             gn_rows: DMatrix::zeros(nr, ny + nw),
             gn_val: vec![0.0; gn_nz.len()],
             gn_nz,
+            gn_row_ptr,
             gn_red: DMatrix::zeros(nr, nf),
             gn_tmp: vec![0.0; nr],
             gn_on: false,

@@ -90,9 +90,13 @@ impl SqpSolver {
         self.hz.iter_mut().for_each(|v| *v = 0.0);
         if self.gn_on {
             // Rᵀ(R dz) over R's structural nonzeros (values from the last Hessian).
-            self.gn_tmp.iter_mut().for_each(|v| *v = 0.0);
-            for (&c, &(r, v)) in self.gn_val.iter().zip(&self.gn_nz) {
-                self.gn_tmp[r] += c * self.dz[v];
+            for (r, t) in self.gn_tmp.iter_mut().enumerate() {
+                let (a, b) = (self.gn_row_ptr[r], self.gn_row_ptr[r + 1]);
+                let mut s = 0.0;
+                for (&c, &(_, v)) in self.gn_val[a..b].iter().zip(&self.gn_nz[a..b]) {
+                    s += c * self.dz[v];
+                }
+                *t = s;
             }
             for (&c, &(r, v)) in self.gn_val.iter().zip(&self.gn_nz) {
                 self.hz[v] += c * self.gn_tmp[r];

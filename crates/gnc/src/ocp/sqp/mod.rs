@@ -108,6 +108,27 @@ pub trait CondensedNlp {
         jw: &mut DMatrix<f64>,
         gjac: &mut DMatrix<f64>,
     ) -> Result<bool, OcpError>;
+    /// [`eval`](Self::eval) and [`linearize`](Self::linearize) at the same point in one call:
+    /// the objective value, or `None` when `linearize` returns `false` (then c and g may be
+    /// left unset). The default calls the two in turn; an implementation whose derivative
+    /// pass yields the values too (forward-mode AD) can skip the second model evaluation.
+    ///
+    /// # Errors
+    /// A non-finite value.
+    #[allow(clippy::too_many_arguments)]
+    fn eval_linearize(
+        &mut self,
+        y: &[f64],
+        w: &[f64],
+        c: &mut [f64],
+        g: &mut [f64],
+        grad: &mut [f64],
+        jw: &mut DMatrix<f64>,
+        gjac: &mut DMatrix<f64>,
+    ) -> Result<Option<f64>, OcpError> {
+        let f = self.eval(y, w, c, g)?;
+        Ok(self.linearize(y, w, grad, jw, gjac)?.then_some(f))
+    }
     /// Overwrite `b` (ny × k) with J_y⁻¹ b, using the last factorisation.
     fn solve_jy(&mut self, b: &mut DMatrix<f64>);
     /// Overwrite `b` (length ny) with J_y⁻ᵀ b.
@@ -558,6 +579,14 @@ impl SqpSolver {
 
     /// Check the start, project w onto its bounds, evaluate there and set up the loop.
     fn start<N: CondensedNlp + ?Sized>(&mut self, nlp: &mut N) -> Result<(Progress, SqpReport), OcpError> {
+        self.start_unevaluated(nlp)?;
+        let f = nlp.eval(&self.y, &self.w, &mut self.c, &mut self.g)?;
+        Ok(self.progress_at(f))
+    }
+
+    /// The part of [`start`](Self::start) before the first evaluation: dimensions, a finite
+    /// guess projected onto the bounds, fresh statistics.
+    fn start_unevaluated<N: CondensedNlp + ?Sized>(&mut self, nlp: &N) -> Result<(), OcpError> {
         self.check_dims(nlp)?;
         if self.y.iter().chain(&self.w).any(|v| !v.is_finite()) {
             return Err(OcpError::NonFinite { what: "initial guess" });
@@ -571,7 +600,11 @@ impl SqpSolver {
         self.coordinate_basis = false;
         self.tr = f64::INFINITY;
         self.gn_on = false;
-        let f = nlp.eval(&self.y, &self.w, &mut self.c, &mut self.g)?;
+        Ok(())
+    }
+
+    /// The progress record and report of a solve starting at objective value f.
+    fn progress_at(&self, f: f64) -> (Progress, SqpReport) {
         let progress = Progress {
             f,
             rho: self.settings.merit_penalty,
@@ -592,7 +625,7 @@ impl SqpSolver {
             compl: f64::INFINITY,
             qp_iterations: 0,
         };
-        Ok((progress, report))
+        (progress, report)
     }
 
     /// One SQP iteration from the current iterate: linearise, condense, reduced Hessian, QP,

@@ -29,11 +29,22 @@ impl SqpSolver {
     /// Dimension mismatch or non-finite values from the callbacks.
     pub fn rti_prepare<N: CondensedNlp + ?Sized>(&mut self, nlp: &mut N) -> Result<bool, OcpError> {
         self.rti_ready = false;
-        let (mut pr, _) = self.start(nlp)?;
+        self.start_unevaluated(nlp)?;
         self.coordinate_basis = self.settings.rti_basis == RtiBasis::Coordinate;
-        if !nlp.linearize(&self.y, &self.w, &mut self.grad, &mut self.jw, &mut self.gjac)? {
+        // Values and derivatives in one pass where the NLP can (`eval_linearize`).
+        let Some(f) = nlp.eval_linearize(
+            &self.y,
+            &self.w,
+            &mut self.c,
+            &mut self.g,
+            &mut self.grad,
+            &mut self.jw,
+            &mut self.gjac,
+        )?
+        else {
             return Ok(false);
-        }
+        };
+        let (mut pr, _) = self.progress_at(f);
         if self.condense(nlp).is_none() {
             return Ok(false);
         }

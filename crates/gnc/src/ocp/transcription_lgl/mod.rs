@@ -135,6 +135,10 @@ pub struct LglTranscription<M, C, P, const NX: usize, const NU: usize, const NG:
     rows: Vec<GRow>,
     // Per-node first-derivative cache.
     fk: Vec<SVector<f64, NX>>,
+    // The running cost's integrand at each node and the Mayer term, from the last
+    // linearisation's derivative pass (its values: `eval_linearize`).
+    lag: Vec<f64>,
+    mayer: f64,
     ak: Vec<SMatrix<f64, NX, NX>>,
     bk: Vec<SMatrix<f64, NX, NU>>,
     // ∂(h f_k)/∂tf (free final time) and ∂f_k/∂p.
@@ -250,6 +254,8 @@ where
             u0_fixed: None,
             rows: Vec::new(),
             fk: vec![SVector::zeros(); n + 1],
+            lag: vec![0.0; n + 1],
+            mayer: 0.0,
             ak: vec![SMatrix::zeros(); n + 1],
             bk: vec![SMatrix::zeros(); n + 1],
             ftk: vec![SVector::zeros(); if nt > 0 { n + 1 } else { 0 }],

@@ -78,41 +78,42 @@ where
                 * self.ocp.cost.lagrange_with_rates(self.t[k], &x, &u, &p, &self.fk[k]);
         }
         cost += self.ocp.cost.mayer_p(self.t[n], &self.node_x(y, w, n), &p);
-        match self.form {
-            Form::Integral => {
-                let im = self.lgl.int_matrix();
-                for k in 1..=n {
-                    for i in 0..NX {
-                        let mut s = 0.0;
-                        for j in 0..=n {
-                            s += im[(k - 1, j)] * self.fk[j][i];
-                        }
-                        c[(k - 1) * NX + i] = y[(k - 1) * NX + i] - w[i] - self.h * s;
-                    }
-                }
-            }
-            Form::Differential => {
-                let d = self.lgl.diff_matrix();
-                for k in 1..=n {
-                    for i in 0..NX {
-                        let mut s = d[(k, 0)] * w[i];
-                        for j in 1..=n {
-                            s += d[(k, j)] * y[(j - 1) * NX + i];
-                        }
-                        c[(k - 1) * NX + i] = s - self.h * self.fk[k][i];
-                    }
-                }
-            }
-        }
-        for (r, row) in self.rows.iter().enumerate() {
-            g[r] = self.g_value(*row, y, w, &self.fk);
-        }
+        self.residuals_from_nodes(y, w, c, g);
         if !cost.is_finite() {
             return Err(OcpError::NonFinite { what: "cost" });
         }
         finite(c, "dynamics")?;
         finite(g, "constraints")?;
         Ok(cost)
+    }
+
+    fn eval_linearize(
+        &mut self,
+        y: &[f64],
+        w: &[f64],
+        c: &mut [f64],
+        g: &mut [f64],
+        grad: &mut [f64],
+        jw: &mut DMatrix<f64>,
+        gjac: &mut DMatrix<f64>,
+    ) -> Result<Option<f64>, OcpError> {
+        // The derivative pass's real parts are the values `eval` computes, operation for
+        // operation: the same numbers without a second model evaluation.
+        if !self.linearize(y, w, grad, jw, gjac)? {
+            return Ok(None);
+        }
+        let mut cost = 0.0;
+        for k in 0..=self.n {
+            cost += self.h * self.lgl.weights()[k] * self.lag[k];
+        }
+        cost += self.mayer;
+        self.residuals_from_nodes(y, w, c, g);
+        if !cost.is_finite() {
+            return Err(OcpError::NonFinite { what: "cost" });
+        }
+        finite(c, "dynamics")?;
+        finite(g, "constraints")?;
+        Ok(Some(cost))
     }
 
     fn linearize(
@@ -282,6 +283,40 @@ where
     C: OcpCost<NX, NU, NP>,
     P: PathConstraints<NX, NU, NG, NP>,
 {
+    /// c and g at (y, w) from the node rates in `fk` (as `eval` and `linearize` leave them).
+    fn residuals_from_nodes(&self, y: &[f64], w: &[f64], c: &mut [f64], g: &mut [f64]) {
+        let n = self.n;
+        match self.form {
+            Form::Integral => {
+                let im = self.lgl.int_matrix();
+                for k in 1..=n {
+                    for i in 0..NX {
+                        let mut s = 0.0;
+                        for j in 0..=n {
+                            s += im[(k - 1, j)] * self.fk[j][i];
+                        }
+                        c[(k - 1) * NX + i] = y[(k - 1) * NX + i] - w[i] - self.h * s;
+                    }
+                }
+            }
+            Form::Differential => {
+                let d = self.lgl.diff_matrix();
+                for k in 1..=n {
+                    for i in 0..NX {
+                        let mut s = d[(k, 0)] * w[i];
+                        for j in 1..=n {
+                            s += d[(k, j)] * y[(j - 1) * NX + i];
+                        }
+                        c[(k - 1) * NX + i] = s - self.h * self.fk[k][i];
+                    }
+                }
+            }
+        }
+        for (r, row) in self.rows.iter().enumerate() {
+            g[r] = self.g_value(*row, y, w, &self.fk);
+        }
+    }
+
     /// Node k's rates f_k, their Jacobians A_k = ∂f/∂x, B_k = ∂f/∂u, the quadrature's cost
     /// gradient in x_k and u_k, and the path constraints' Jacobians in x and u.
     fn node_xu_derivatives(
@@ -301,6 +336,7 @@ where
         let td: DualSVec64<NX> = cst(tk);
         let fx = self.ocp.model.f_p(td, &xd, &ul, &pl);
         let lx = self.ocp.cost.lagrange_with_rates(td, &xd, &ul, &pl, &fx);
+        self.lag[k] = lx.re;
         for i in 0..NX {
             self.fk[k][i] = fx[i].re;
             let e = eps(&fx[i]);
@@ -411,11 +447,12 @@ where
     }
 
     /// The Mayer term's gradient in x_N, p and a free final time.
-    fn mayer_gradient(&self, y: &[f64], w: &[f64], p: SVector<f64, NP>, grad: &mut [f64]) {
+    fn mayer_gradient(&mut self, y: &[f64], w: &[f64], p: SVector<f64, NP>, grad: &mut [f64]) {
         let n = self.n;
         let xn = self.node_x(y, w, n);
         let td: DualSVec64<NX> = cst(self.t[n]);
         let phi = self.ocp.cost.mayer_p(td, &seed(&xn), &p.map(DualSVec64::<NX>::from_re));
+        self.mayer = phi.re;
         let gp = eps(&phi);
         for l in 0..NX {
             grad[self.xi(n, l)] += gp[l];

@@ -55,8 +55,8 @@ impl SqpSolver {
     ) -> Result<Option<f64>, OcpError> {
         nlp.gauss_newton_values(&self.y, &self.w, &mut self.gn_rows, &mut self.blocks)?;
         self.gn_on = true;
-        // R Q over R's structural nonzeros, column by column of Q (contiguous), then one
-        // product (RQ)ᵀ(RQ).
+        // R Q over R's structural nonzeros (interleaved across rows), column by column of Q
+        // (contiguous), then one product (RQ)ᵀ(RQ).
         let nr = self.gn_rows.nrows();
         let rs = self.gn_rows.as_slice();
         for (val, &(r, v)) in self.gn_val.iter_mut().zip(&self.gn_nz) {
@@ -65,14 +65,10 @@ impl SqpSolver {
         let ld = self.qbasis.nrows();
         let qs = self.qbasis.as_slice();
         let rq = self.gn_red.as_mut_slice();
+        rq.fill(0.0);
         for (out, q) in rq.chunks_exact_mut(nr).zip(qs.chunks_exact(ld)) {
-            for (r, o) in out.iter_mut().enumerate() {
-                let (a, b) = (self.gn_row_ptr[r], self.gn_row_ptr[r + 1]);
-                let mut s = 0.0;
-                for (&c, &(_, v)) in self.gn_val[a..b].iter().zip(&self.gn_nz[a..b]) {
-                    s += c * q[v];
-                }
-                *o = s;
+            for (&c, &(r, v)) in self.gn_val.iter().zip(&self.gn_nz) {
+                out[r] += c * q[v];
             }
         }
         kernels::gemm_tn(&mut self.hr, &self.gn_red, &self.gn_red);

@@ -258,11 +258,10 @@ pub struct SqpSolver {
     // Gauss–Newton Hessian RᵀR + Σ blocks (`rti_hessian`): R, RQ, and whether the Hessian in
     // use is this one (then `blocks` hold only the rest).
     gn_rows: DMatrix<f64>,
-    // R's structural nonzeros (row, z index), sorted, their values at the last linearisation,
-    // and where each row starts in them (compressed rows).
+    // R's structural nonzeros (row, z index), interleaved across rows, and their values at
+    // the last linearisation.
     gn_nz: Vec<(usize, usize)>,
     gn_val: Vec<f64>,
-    gn_row_ptr: Vec<usize>,
     gn_red: DMatrix<f64>,
     gn_tmp: Vec<f64>,
     gn_on: bool,
@@ -371,16 +370,20 @@ impl SqpSolver {
                 got: r.max(v),
             });
         }
-        // Row by row (compressed rows: a row's products sum in a register).
+        // Interleaved: the first entry of every row, then the second, … — consecutive products
+        // go to different rows, so the sums R Q and R dz form no dependency chain.
         gn_nz.sort_unstable();
         gn_nz.dedup();
-        let mut gn_row_ptr = vec![0; nr + 1];
-        for &(r, _) in &gn_nz {
-            gn_row_ptr[r + 1] += 1;
-        }
-        for r in 0..nr {
-            gn_row_ptr[r + 1] += gn_row_ptr[r];
-        }
+        let mut seen = vec![0usize; nr];
+        let mut keyed: Vec<(usize, (usize, usize))> = gn_nz
+            .iter()
+            .map(|&(r, v)| {
+                seen[r] += 1;
+                (seen[r], (r, v))
+            })
+            .collect();
+        keyed.sort_unstable();
+        let gn_nz: Vec<(usize, usize)> = keyed.into_iter().map(|(_, e)| e).collect();
         let mut out = Self {
             settings,
             ny,
@@ -429,7 +432,6 @@ impl SqpSolver {
             gn_rows: DMatrix::zeros(nr, ny + nw),
             gn_val: vec![0.0; gn_nz.len()],
             gn_nz,
-            gn_row_ptr,
             gn_red: DMatrix::zeros(nr, nf),
             gn_tmp: vec![0.0; nr],
             gn_on: false,

@@ -45,14 +45,15 @@ pub enum RtiBasis {
     /// An orthonormal basis Q (CholeskyQR2 of Z, as the full solve uses): the reduced QP as
     /// well scaled as the Hessian itself.
     Orthonormal,
-    /// Z = [−J_y⁻¹J_w; E] itself (E: the free components of w) and the particular solution
-    /// with zero change in w: the QP's variables are the changes of the free independent
-    /// variables — acados' full condensing. No orthonormalisation (a Gram product, its
-    /// Cholesky, a triangular solve and the projections of the particular solution saved),
-    /// and the bounds on w are coordinate rows. The reduced Hessian's condition number grows
-    /// with cond(Z)² (Z's columns are the sensitivities of the trajectory to each free
-    /// variable); well within double precision for horizons over which the linearised
-    /// dynamics do not grow by more than ~10⁴. The default.
+    /// Z = [−J_y⁻¹J_w; E] (E: the free components of w) with its columns scaled to unit
+    /// norm, and the particular solution with zero change in w: the QP's variables are the
+    /// (scaled) changes of the free independent variables — acados' full condensing. No
+    /// orthonormalisation (a Gram product, its Cholesky, a triangular solve and the
+    /// projections of the particular solution saved), and the bounds on w are coordinate
+    /// rows. The column scaling removes the spread of the sensitivities' sizes, most of
+    /// cond(Z): on the tether retrieval the reduced Hessian then needs the equality-row
+    /// augmentation as rarely as with the orthonormal basis (without it, in two samples of
+    /// three). The default.
     #[default]
     Coordinate,
 }

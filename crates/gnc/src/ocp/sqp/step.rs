@@ -37,7 +37,9 @@ impl SqpSolver {
         for (jf, &j) in self.free.iter().enumerate() {
             z[(ny + j, jf)] = 1.0;
         }
-        if !self.coordinate_basis {
+        if self.coordinate_basis {
+            self.equilibrate_basis();
+        } else {
             self.null_space_basis();
         }
         if !crate::ocp::all_finite(self.qbasis.as_slice()) {
@@ -90,13 +92,9 @@ impl SqpSolver {
         self.hz.iter_mut().for_each(|v| *v = 0.0);
         if self.gn_on {
             // Rᵀ(R dz) over R's structural nonzeros (values from the last Hessian).
-            for (r, t) in self.gn_tmp.iter_mut().enumerate() {
-                let (a, b) = (self.gn_row_ptr[r], self.gn_row_ptr[r + 1]);
-                let mut s = 0.0;
-                for (&c, &(_, v)) in self.gn_val[a..b].iter().zip(&self.gn_nz[a..b]) {
-                    s += c * self.dz[v];
-                }
-                *t = s;
+            self.gn_tmp.iter_mut().for_each(|v| *v = 0.0);
+            for (&c, &(r, v)) in self.gn_val.iter().zip(&self.gn_nz) {
+                self.gn_tmp[r] += c * self.dz[v];
             }
             for (&c, &(r, v)) in self.gn_val.iter().zip(&self.gn_nz) {
                 self.hz[v] += c * self.gn_tmp[r];
@@ -159,6 +157,21 @@ impl SqpSolver {
             let refl = Reflection::new(Unit::new_unchecked(axis), 0.0);
             let mut rows = self.qbasis.view_range_mut(i.., i..);
             refl.reflect_with_sign(&mut rows, self.qr_diag[i].signum());
+        }
+    }
+
+    /// Scale each column of the coordinate basis Z to unit norm (Z D, D diagonal: still a
+    /// basis of the null space). The columns' norms — the sensitivities of the whole
+    /// trajectory to each free variable — spread over orders of magnitude (an early control
+    /// moves every later state), and that spread, not the angles between the columns, is most
+    /// of cond(Z): equilibrated, the reduced Hessian keeps the conditioning of the orthonormal
+    /// basis's at a fraction of its cost.
+    fn equilibrate_basis(&mut self) {
+        for mut col in self.qbasis.column_iter_mut() {
+            let nrm = col.norm();
+            if nrm > 0.0 && nrm.is_finite() {
+                col /= nrm;
+            }
         }
     }
 

@@ -16,6 +16,21 @@ pub(crate) fn fmut(m: &mut DMatrix<f64>) -> MatMut<'_, f64> {
     MatMut::from_column_major_slice_mut(m.as_mut_slice(), r, c)
 }
 
+/// dst = src (equal lengths) in 32-byte chunks. Not `copy_from_slice`: glibc's `memcpy` of
+/// a few tens of kB (`rep movsb`) runs 10–15× slower on some x86 machines (measured on an AMD
+/// EPYC: 12 µs instead of 0.8 µs for 32 kB) when the destination sits 8–24 bytes past the
+/// source modulo 64, which two heap buffers can; fixed-size chunks compile to vector moves
+/// that run at full speed at every offset.
+pub(crate) fn copy(dst: &mut [f64], src: &[f64]) {
+    assert_eq!(dst.len(), src.len(), "kernels::copy: lengths");
+    let mut d = dst.chunks_exact_mut(4);
+    let mut s = src.chunks_exact(4);
+    for (a, b) in d.by_ref().zip(s.by_ref()) {
+        a.copy_from_slice(b);
+    }
+    d.into_remainder().copy_from_slice(s.remainder());
+}
+
 /// dst = aᵀ b (faer's SIMD matmul, sequential).
 pub(crate) fn gemm_tn(dst: &mut DMatrix<f64>, a: &DMatrix<f64>, b: &DMatrix<f64>) {
     faer::linalg::matmul::matmul(

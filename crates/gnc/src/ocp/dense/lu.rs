@@ -80,7 +80,7 @@ impl DenseLu {
     pub fn factor(&mut self, a: &DMatrix<f64>) -> bool {
         let n = self.n;
         assert!(a.nrows() == n && a.ncols() == n, "DenseLu::factor: expected {n} × {n}");
-        self.lu.copy_from_slice(a.as_slice());
+        super::kernels::copy(&mut self.lu, a.as_slice());
         let m = MatMut::from_column_major_slice_mut(&mut self.lu, n, n);
         let stack = MemStack::new(&mut self.buf);
         let _ = factor::lu_in_place(m, &mut self.perm, &mut self.perm_inv, Par::Seq, stack, Spec::default());

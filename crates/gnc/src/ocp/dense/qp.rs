@@ -492,7 +492,7 @@ impl DenseQp {
     /// J_ki = (δ_ki − Σ_{c=k}^{i−1} L_ic J_kc)/L_ii: the same rounding.
     fn factorize(&mut self, h: &DMatrix<f64>) -> bool {
         let n = self.n;
-        self.r.copy_from(h);
+        super::kernels::copy(self.r.as_mut_slice(), h.as_slice());
         // The lower factor, temporarily in R's storage.
         let l = self.r.as_mut_slice();
         for c in 0..n {

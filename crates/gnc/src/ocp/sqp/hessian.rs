@@ -228,7 +228,10 @@ impl SqpSolver {
     /// `haug` if `augmented` — plus `shift`·I; the ratio of its extreme pivots, `None` when not
     /// positive definite.
     fn shifted_cholesky(&mut self, augmented: bool, shift: f64) -> Option<f64> {
-        self.gram.copy_from(if augmented { &self.haug } else { &self.hr });
+        kernels::copy(
+            self.gram.as_mut_slice(),
+            if augmented { self.haug.as_slice() } else { self.hr.as_slice() },
+        );
         for i in 0..self.nf {
             self.gram[(i, i)] += shift;
         }

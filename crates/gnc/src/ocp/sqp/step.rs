@@ -167,10 +167,12 @@ impl SqpSolver {
     /// of cond(Z): equilibrated, the reduced Hessian keeps the conditioning of the orthonormal
     /// basis's at a fraction of its cost.
     fn equilibrate_basis(&mut self) {
-        for mut col in self.qbasis.column_iter_mut() {
-            let nrm = col.norm();
+        let ld = self.qbasis.nrows();
+        for col in self.qbasis.as_mut_slice().chunks_exact_mut(ld) {
+            let nrm = col.iter().fold(0.0, |s, v| s + v * v).sqrt();
             if nrm > 0.0 && nrm.is_finite() {
-                col /= nrm;
+                let inv = 1.0 / nrm;
+                col.iter_mut().for_each(|v| *v *= inv);
             }
         }
     }

@@ -288,15 +288,21 @@ where
         let n = self.n;
         match self.form {
             Form::Integral => {
-                let im = self.lgl.int_matrix();
-                for k in 1..=n {
-                    for i in 0..NX {
-                        let mut s = 0.0;
-                        for j in 0..=n {
-                            s += im[(k - 1, j)] * self.fk[j][i];
+                // s_k = Σ_j I[k−1, j] f_j by contiguous columns of I (column-major), each sum
+                // in ascending j as the row-wise dot product would take it.
+                let ims = self.lgl.int_matrix().as_slice();
+                let c = &mut c[..n * NX];
+                c.fill(0.0);
+                for (j, icol) in ims.chunks_exact(n).enumerate() {
+                    let fj = &self.fk[j];
+                    for (blk, &ikj) in c.chunks_exact_mut(NX).zip(icol) {
+                        for i in 0..NX {
+                            blk[i] += ikj * fj[i];
                         }
-                        c[(k - 1) * NX + i] = y[(k - 1) * NX + i] - w[i] - self.h * s;
                     }
+                }
+                for (v, cv) in c.iter_mut().enumerate() {
+                    *cv = y[v] - w[v % NX] - self.h * *cv;
                 }
             }
             Form::Differential => {

@@ -31,6 +31,26 @@ pub(crate) fn copy(dst: &mut [f64], src: &[f64]) {
     d.into_remainder().copy_from_slice(s.remainder());
 }
 
+/// Σ vᵢ² ([`dot`] of v with itself).
+pub(crate) fn norm_squared(v: &[f64]) -> f64 {
+    dot(v, v)
+}
+
+/// Σ aᵢbᵢ (equal lengths) in four interleaved partial sums: one running sum is a chain of
+/// dependent adds, latency-bound; four independent ones vectorise and overlap.
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    assert_eq!(a.len(), b.len(), "kernels::dot: lengths");
+    let mut acc = [0.0f64; 4];
+    let (mut ca, mut cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    for (x, y) in ca.by_ref().zip(cb.by_ref()) {
+        for ((s, &xi), &yi) in acc.iter_mut().zip(x).zip(y) {
+            *s += xi * yi;
+        }
+    }
+    let tail: f64 = ca.remainder().iter().zip(cb.remainder()).map(|(x, y)| x * y).sum();
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
+}
+
 /// dst = aᵀ b (faer's SIMD matmul, sequential).
 pub(crate) fn gemm_tn(dst: &mut DMatrix<f64>, a: &DMatrix<f64>, b: &DMatrix<f64>) {
     faer::linalg::matmul::matmul(

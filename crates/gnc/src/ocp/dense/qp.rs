@@ -291,8 +291,8 @@ impl DenseQp {
     /// x = −H⁻¹g = −J Jᵀ g.
     fn unconstrained_minimum(&mut self, g: &[f64]) {
         let n = self.n;
-        for k in 0..n {
-            self.d[k] = (0..n).map(|i| self.j[(i, k)] * g[i]).sum();
+        for (dk, jk) in self.d.iter_mut().zip(self.j.as_slice().chunks_exact(n.max(1))) {
+            *dk = super::kernels::dot(jk, g);
         }
         self.x.gemv(-1.0, &self.j, &self.d, 0.0);
     }
@@ -441,11 +441,8 @@ impl DenseQp {
 
     /// Row i's slack in its current orientation: σ_i(b_i − a_iᵀx) (≥ 0 when satisfied).
     fn slack(&self, b: &[f64], i: usize) -> f64 {
-        let mut s = b[i];
-        // A's row i, kept contiguous by `reset` (same order of the sum as along A's row).
-        for (&aik, &xk) in self.at[i * self.n..(i + 1) * self.n].iter().zip(self.x.as_slice()) {
-            s -= aik * xk;
-        }
+        // A's row i, kept contiguous by `reset`.
+        let s = b[i] - super::kernels::dot(&self.at[i * self.n..(i + 1) * self.n], self.x.as_slice());
         self.sigma[i] * s
     }
 

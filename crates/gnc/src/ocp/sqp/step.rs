@@ -169,7 +169,7 @@ impl SqpSolver {
     fn equilibrate_basis(&mut self) {
         let ld = self.qbasis.nrows();
         for col in self.qbasis.as_mut_slice().chunks_exact_mut(ld) {
-            let nrm = col.iter().fold(0.0, |s, v| s + v * v).sqrt();
+            let nrm = kernels::norm_squared(col).sqrt();
             if nrm > 0.0 && nrm.is_finite() {
                 let inv = 1.0 / nrm;
                 col.iter_mut().for_each(|v| *v *= inv);

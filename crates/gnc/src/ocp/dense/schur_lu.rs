@@ -16,7 +16,7 @@ use nalgebra::{DMatrix, DVector};
 
 /// The factorisation; see the [module documentation](self).
 #[derive(Debug)]
-pub(crate) struct SchurLu {
+pub struct SchurLu {
     p: Vec<usize>,
     v: Vec<usize>,
     jpv: DMatrix<f64>,
@@ -33,7 +33,7 @@ pub(crate) struct SchurLu {
 
 impl SchurLu {
     /// For n × n matrices with the identity block on the (sorted, distinct) indices `p`.
-    pub(crate) fn new(n: usize, p: Vec<usize>) -> Self {
+    pub fn new(n: usize, p: Vec<usize>) -> Self {
         let v: Vec<usize> = (0..n).filter(|i| p.binary_search(i).is_err()).collect();
         let (np, nv) = (p.len(), v.len());
         Self {
@@ -51,13 +51,13 @@ impl SchurLu {
     }
 
     /// The index set P.
-    pub(crate) fn p(&self) -> &[usize] {
+    pub fn p(&self) -> &[usize] {
         &self.p
     }
 
     /// Factorise `j`: `None` when j[P, P] is not exactly the identity (use a full LU then),
     /// else whether j is nonsingular (the test of [`DenseLu::factor`] on S).
-    pub(crate) fn factor(&mut self, j: &DMatrix<f64>) -> Option<bool> {
+    pub fn factor(&mut self, j: &DMatrix<f64>) -> Option<bool> {
         let n = j.nrows();
         let js = j.as_slice();
         let (np, nv) = (self.p.len(), self.v.len());
@@ -89,7 +89,7 @@ impl SchurLu {
 
     /// b ← J⁻¹ b (after a successful [`factor`](Self::factor)): x_V = S⁻¹(b_V − J_VP b_P),
     /// x_P = b_P − J_PV x_V.
-    pub(crate) fn solve_mut(&mut self, b: &mut DMatrix<f64>) {
+    pub fn solve_mut(&mut self, b: &mut DMatrix<f64>) {
         let (np, nv, k) = (self.p.len(), self.v.len(), b.ncols());
         if self.bp.len() < np * k {
             self.bp.resize(np * k, 0.0);
@@ -147,7 +147,7 @@ impl SchurLu {
     }
 
     /// b ← J⁻ᵀ b: Sᵀ x_V = b_V − J_PVᵀ b_P, x_P = b_P − J_VPᵀ x_V.
-    pub(crate) fn solve_transpose_mut(&mut self, b: &mut DVector<f64>) {
+    pub fn solve_transpose_mut(&mut self, b: &mut DVector<f64>) {
         for (t, &i) in self.tp.iter_mut().zip(&self.p) {
             *t = b[i];
         }

@@ -42,7 +42,8 @@ pub use solver::{LglSolution, LglSolver};
 
 use super::OcpError;
 use super::dense::DenseLu;
-use super::dense::schur_lu::{SchurLu, independent_states};
+use super::dense::kron_schur::KronSchur;
+use super::dense::schur_lu::independent_states;
 use super::lgl::Lgl;
 use super::problem::{Ocp, OcpCost, ParametricDynamics, PathConstraints, check_tf_bounds};
 use crate::scalar::cst;
@@ -150,12 +151,16 @@ pub struct LglTranscription<M, C, P, const NX: usize, const NU: usize, const NG:
     // LU factors of J_y, reused across iterations.
     lu: DenseLu,
     lu_state: LuState,
+    // The dense J_y: always built in the differential form; in the integral form only when
+    // the full LU is needed (`jy_current` when it matches the last linearisation).
     jy: DMatrix<f64>,
+    jy_current: bool,
     // Integral form: the states whose rates do not depend on them (`schur_lu`), from the
-    // union of the nonzero patterns of ∂f/∂x seen so far, and J_y's block elimination on them;
-    // `schur_on` when the current factors are the block elimination's.
+    // union of the nonzero patterns of ∂f/∂x seen so far, and J_y's block elimination on them
+    // from the node Jacobians (`kron_schur`); `schur_on` when the current factors are the
+    // block elimination's.
     a_pattern: Vec<bool>,
-    schur: Option<SchurLu>,
+    schur: Option<KronSchur>,
     schur_on: bool,
 }
 
@@ -269,6 +274,7 @@ where
             lu: DenseLu::new(n * NX),
             lu_state: LuState::Stale,
             jy: DMatrix::zeros(n * NX, n * NX),
+            jy_current: false,
             a_pattern: vec![false; NX * NX],
             schur: None,
             schur_on: false,
@@ -484,15 +490,31 @@ where
     /// Factorise J_y if the last linearisation has not been; `false` when it is singular.
     fn factor_jy(&mut self) -> bool {
         if self.lu_state == LuState::Stale {
+            let mut schur = None;
             if self.form == Form::Integral {
                 self.update_schur();
+                if let Some(s) = self.schur.as_mut() {
+                    let ak = &self.ak;
+                    schur = s.factor(self.h, |j, i, l| ak[j + 1][(i, l)]);
+                }
             }
-            let schur = self.schur.as_mut().and_then(|s| s.factor(&self.jy));
             self.schur_on = schur.is_some();
-            let ok = schur.unwrap_or_else(|| self.lu.factor(&self.jy));
+            let ok = schur.unwrap_or_else(|| {
+                self.ensure_jy();
+                self.lu.factor(&self.jy)
+            });
             self.lu_state = if ok { LuState::Factored } else { LuState::Singular };
         }
         self.lu_state == LuState::Factored
+    }
+
+    /// Build the dense J_y of the last linearisation if it is not (integral form; the
+    /// differential form builds it in every linearisation).
+    fn ensure_jy(&mut self) {
+        if self.form == Form::Integral && !self.jy_current {
+            self.dynamics_jacobian_y_integral();
+            self.jy_current = true;
+        }
     }
 
     /// Grow the pattern of ∂f/∂x by the current nodes' Jacobians and, when it grew, choose the
@@ -511,10 +533,10 @@ where
         }
         if grew || self.schur.is_none() {
             let comps = independent_states(&self.a_pattern, NX);
-            let p: Vec<usize> = (0..self.n).flat_map(|k| comps.iter().map(move |&i| k * NX + i)).collect();
-            let same = self.schur.as_ref().is_some_and(|s| s.p() == p.as_slice());
+            let same = self.schur.as_ref().is_some_and(|s| s.components() == comps.as_slice());
             if !same {
-                self.schur = (!p.is_empty()).then(|| SchurLu::new(self.n * NX, p));
+                let m = self.lgl.int_matrix().columns(1, self.n).into_owned();
+                self.schur = (!comps.is_empty()).then(|| KronSchur::new(m, NX, comps));
             }
         }
     }
@@ -678,7 +700,9 @@ mod tests {
         let b0 = b.clone();
         tr.solve_jy(&mut b);
         assert!(tr.schur_on, "the block elimination was not used");
-        assert_eq!(tr.schur.as_ref().unwrap().p(), (0..9).map(|k| 3 * k).collect::<Vec<_>>().as_slice());
+        assert_eq!(tr.schur.as_ref().unwrap().components(), [0]);
+        assert!(!tr.jy_current, "the dense J_y was built on the block elimination's path");
+        tr.ensure_jy();
         let mut full = DenseLu::new(ny);
         assert!(full.factor(&tr.jy));
         let mut x = b0.clone();
@@ -688,6 +712,10 @@ mod tests {
         let mut xt = c.clone();
         tr.solve_jy_t(&mut xt);
         assert!((tr.jy.transpose() * &xt - &c).norm() <= 1e-12 * c.norm());
+        // J_yᵀ v from the structure, as the dense product.
+        let mut out = vec![0.0; ny];
+        assert!(tr.jy_transpose_mul(c.as_slice(), &mut out));
+        assert!((DVector::from_vec(out) - tr.jy.transpose() * &c).norm() <= 1e-14 * ny as f64 * c.norm());
         // The differential form keeps the full LU.
         let mut tr = linearised(Form::Differential);
         let mut b = b0;
@@ -727,6 +755,6 @@ mod tests {
         assert!((sol.cost - 1.0).abs() < 1e-10, "J = {}", sol.cost);
         assert!(sol.u.iter().all(|u| (u[0] + 1.0).abs() < 1e-9));
         let tr = s.transcription();
-        assert!(tr.schur_on && tr.schur.as_ref().unwrap().p().len() == 6);
+        assert!(tr.schur_on && tr.schur.as_ref().unwrap().components() == [0]);
     }
 }

@@ -143,7 +143,15 @@ where
         self.dynamics_jacobian(jw);
         self.constraint_jacobian(gjac);
         finite(jw.as_slice(), "dynamics Jacobian")?;
-        finite(self.jy.as_slice(), "dynamics Jacobian")?;
+        match self.form {
+            // J_y is I − h (Ī ⊗ ·) blockdiag(A_j): finite with the node Jacobians (h is).
+            Form::Integral => {
+                if !self.ak[1..].iter().all(|a| crate::ocp::all_finite(a.as_slice())) {
+                    return Err(OcpError::NonFinite { what: "dynamics Jacobian" });
+                }
+            }
+            Form::Differential => finite(self.jy.as_slice(), "dynamics Jacobian")?,
+        }
         finite(gjac.as_slice(), "constraint Jacobian")?;
         // Factorised on the first solve: a last, certifying linearisation needs none.
         self.lu_state = LuState::Stale;
@@ -173,6 +181,10 @@ where
     }
 
     fn jy_transpose_mul(&self, v: &[f64], out: &mut [f64]) -> bool {
+        if self.form == Form::Integral {
+            self.jy_transpose_mul_integral(v, out);
+            return true;
+        }
         let mut o = nalgebra::DVectorViewMut::from_slice(out, v.len());
         o.gemv_tr(1.0, &self.jy, &nalgebra::DVectorView::from_slice(v, v.len()), 0.0);
         true
@@ -440,11 +452,61 @@ where
         }
     }
 
+    /// J_y = I − h (Ī[:, 1..] ⊗ ·) blockdiag(A_1..A_n), densely (integral form): only for the
+    /// full LU, the block elimination works from the node Jacobians.
+    pub(super) fn dynamics_jacobian_y_integral(&mut self) {
+        let (n, h) = (self.n, self.h);
+        // Column (j, l) of ∂c/∂X_j holds −h I[k−1, j] A_j[:, l] in rows (k−1)·NX.., node j's
+        // entries only: written, not accumulated (no clearing of its ny² entries first).
+        let ny = n * NX;
+        let ims = self.lgl.int_matrix().as_slice();
+        let jys = self.jy.as_mut_slice();
+        for j in 1..=n {
+            for l in 0..NX {
+                let v: [f64; NX] = std::array::from_fn(|i| -h * self.ak[j][(i, l)]);
+                let col = &mut jys[((j - 1) * NX + l) * ny..][..ny];
+                for (blk, &ikj) in col.chunks_exact_mut(NX).zip(&ims[j * n..(j + 1) * n]) {
+                    for i in 0..NX {
+                        blk[i] = ikj * v[i];
+                    }
+                }
+            }
+        }
+        for r in 0..ny {
+            jys[r * ny + r] += 1.0;
+        }
+    }
+
+    /// out = J_yᵀ v from the structure (integral form): (J_yᵀ v)[(i, m)] = v[(i, m)]
+    /// − h Σ_l A_i[l, m] Σ_k Ī[k−1, i] v[(k, l)].
+    fn jy_transpose_mul_integral(&self, v: &[f64], out: &mut [f64]) {
+        let (n, h) = (self.n, self.h);
+        let ims = self.lgl.int_matrix().as_slice();
+        for i in 1..=n {
+            let ic = &ims[i * n..(i + 1) * n];
+            let mut t = [0.0; NX];
+            for (vk, &ik) in v.chunks_exact(NX).zip(ic) {
+                for l in 0..NX {
+                    t[l] += ik * vk[l];
+                }
+            }
+            let a = &self.ak[i];
+            for m in 0..NX {
+                let mut s = 0.0;
+                for l in 0..NX {
+                    s += a[(l, m)] * t[l];
+                }
+                out[(i - 1) * NX + m] = v[(i - 1) * NX + m] - h * s;
+            }
+        }
+    }
+
     fn dynamics_jacobian_integral(&mut self, jw: &mut DMatrix<f64>) {
         let (n, h) = (self.n, self.h);
         // Row block k − 1 of c is X_k − X_0 − h Σ_j I[k−1, j] f_j, so column (j, l) of
-        // ∂c/∂X_j holds −h I[k−1, j] A_j[:, l] in rows (k−1)·NX.. (plus I on J_y's
-        // diagonal and −I in the X_0 columns of J_w).
+        // ∂c/∂X_j holds −h I[k−1, j] A_j[:, l] in rows (k−1)·NX.. (and −I in the X_0 columns
+        // of J_w). J_y is built only when needed (`ensure_jy`).
+        self.jy_current = false;
         let ny = n * NX;
         let ims = self.lgl.int_matrix().as_slice();
         let icol = |j: usize| &ims[j * n..(j + 1) * n];
@@ -455,7 +517,7 @@ where
                 }
             }
         };
-        // J_y's column (j, l) has node j's entries only: written, not accumulated.
+        // Columns of one node: written, not accumulated.
         let set = |col: &mut [f64], ic: &[f64], v: [f64; NX]| {
             for (blk, &ikj) in col.chunks_exact_mut(NX).zip(ic) {
                 for i in 0..NX {
@@ -463,16 +525,6 @@ where
                 }
             }
         };
-        let jys = self.jy.as_mut_slice();
-        for j in 1..=n {
-            for l in 0..NX {
-                let v = std::array::from_fn(|i| -h * self.ak[j][(i, l)]);
-                set(&mut jys[((j - 1) * NX + l) * ny..][..ny], icol(j), v);
-            }
-        }
-        for r in 0..ny {
-            jys[r * ny + r] += 1.0;
-        }
         // J_w's X_0 and control columns too (one node each); the final time's and the
         // parameters' columns sum over the nodes, from zero.
         let jws = jw.as_mut_slice();

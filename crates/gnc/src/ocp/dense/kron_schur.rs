@@ -1,0 +1,396 @@
+//! Block elimination of the LGL integral-form dynamics Jacobian straight from its structure:
+//! J = I − h (M ⊗ ·) blockdiag(A_1, …, A_n), with M the n × n integration matrix (the nodes
+//! 1..n of Ī) and A_j the node Jacobians ∂f/∂x (NX × NX), node-major (row k·NX + l is state l
+//! at node k+1).
+//!
+//! For a set P of state components with A_j[P, P] = 0 at every node (the kinematic rows of a
+//! mechanical model), J[P, P] = I exactly and J is eliminated on P as in `schur_lu`, but
+//! without forming J: with V the other components,
+//! J_PV = −h (M ⊗ ·) blockdiag(A_j[P, V]), J_VP = −h (M ⊗ ·) blockdiag(A_j[V, P]) and
+//! J_VV = I − h (M ⊗ ·) blockdiag(A_j[V, V]), so
+//!
+//! (J_VP J_PV)[(k, a), (i, b)] = h² Σ_{p ∈ P} Σ_j M[k, j] A_j[a, p] M[j, i] A_i[p, b]
+//! = h² Σ_p Y_ap[k, i] A_i[p, b],  Y_ap = (M diag_j A_j[a, p]) M:
+//!
+//! |V|·|P| products of n × n matrices (one (|V||P|n) × n × n matmul), half the flops of the
+//! dense (|V|n)³ product, and no gather of J's blocks. The solves' products with J_VP and J_PV
+//! are alike: node-wise NX-sized products, then one product with M (or Mᵀ).
+
+use super::kernels::fref;
+use super::lu::DenseLu;
+use faer::{Accum, MatMut, MatRef, Par};
+use nalgebra::{DMatrix, DVector};
+
+/// The factorisation; see the [module documentation](self).
+#[derive(Debug)]
+pub(crate) struct KronSchur {
+    n: usize,
+    nx: usize,
+    pc: Vec<usize>,
+    vc: Vec<usize>,
+    m: DMatrix<f64>,
+    h: f64,
+    // Node j's A_j[V, P] (|V| × |P|) and A_j[P, V] (|P| × |V|), column-major, node after node.
+    avp: Vec<f64>,
+    apv: Vec<f64>,
+    // The stacked M diag_j A_j[a, p], block (a, p) at rows (a·|P| + p)·n, and Y = that · M.
+    xs: Vec<f64>,
+    ys: Vec<f64>,
+    s: DMatrix<f64>,
+    lu: DenseLu,
+    // Right-hand-side workspaces (grown to the most columns seen).
+    z: Vec<f64>,
+    r: Vec<f64>,
+    bv: Vec<f64>,
+    tv: DVector<f64>,
+}
+
+impl KronSchur {
+    /// For the n × n matrix `m` (M) and `nx` states, eliminating the (sorted, distinct)
+    /// components `pc`.
+    pub(crate) fn new(m: DMatrix<f64>, nx: usize, pc: Vec<usize>) -> Self {
+        let n = m.nrows();
+        assert_eq!(m.ncols(), n, "KronSchur: M must be square");
+        let vc: Vec<usize> = (0..nx).filter(|i| pc.binary_search(i).is_err()).collect();
+        let (np, nv) = (pc.len(), vc.len());
+        Self {
+            n,
+            nx,
+            m,
+            h: 0.0,
+            avp: vec![0.0; n * nv * np],
+            apv: vec![0.0; n * nv * np],
+            xs: vec![0.0; nv * np * n * n],
+            ys: vec![0.0; nv * np * n * n],
+            s: DMatrix::zeros(nv * n, nv * n),
+            lu: DenseLu::new(nv * n),
+            z: Vec::new(),
+            r: Vec::new(),
+            bv: Vec::new(),
+            tv: DVector::zeros(nv * n),
+            pc,
+            vc,
+        }
+    }
+
+    /// The eliminated components P.
+    pub(crate) fn components(&self) -> &[usize] {
+        &self.pc
+    }
+
+    /// Factorise J for the scale `h` and the node Jacobians, `a(j, i, l)` = A_{j+1}[i, l]
+    /// (j = 0..n). `None` when some A_j[P, P] ≠ 0 (J[P, P] is not the identity: use a full LU),
+    /// else whether J is nonsingular (the test of [`DenseLu::factor`] on S; det J = det S).
+    pub(crate) fn factor(&mut self, h: f64, a: impl Fn(usize, usize, usize) -> f64) -> Option<bool> {
+        let (n, np, nv) = (self.n, self.pc.len(), self.vc.len());
+        for j in 0..n {
+            if self.pc.iter().any(|&p| self.pc.iter().any(|&q| a(j, p, q) != 0.0)) {
+                return None;
+            }
+        }
+        self.h = h;
+        if nv == 0 {
+            return Some(true);
+        }
+        for j in 0..n {
+            for (pi, &p) in self.pc.iter().enumerate() {
+                for (ai, &v) in self.vc.iter().enumerate() {
+                    self.avp[j * nv * np + pi * nv + ai] = a(j, v, p);
+                    self.apv[j * nv * np + ai * np + pi] = a(j, p, v);
+                }
+            }
+        }
+        // X (stacked), column j: M[:, j] A_j[a, p] per block (a, p).
+        let rows = nv * np * n;
+        let ms = self.m.as_slice();
+        for j in 0..n {
+            let mj = &ms[j * n..(j + 1) * n];
+            let col = &mut self.xs[j * rows..(j + 1) * rows];
+            for (q, blk) in col.chunks_exact_mut(n).enumerate() {
+                let (ai, pi) = (q / np, q % np);
+                let c = self.avp[j * nv * np + pi * nv + ai];
+                for (x, &mk) in blk.iter_mut().zip(mj) {
+                    *x = mk * c;
+                }
+            }
+        }
+        faer::linalg::matmul::matmul(
+            MatMut::from_column_major_slice_mut(&mut self.ys, rows, n),
+            Accum::Replace,
+            MatRef::from_column_major_slice(&self.xs, rows, n),
+            fref(&self.m),
+            1.0,
+            Par::Seq,
+        );
+        // S column (i, b): δ − h M[k, i] A_i[a, b] − h² Σ_p Y_ap[k, i] A_i[p, b] in row (k, a).
+        let h2 = h * h;
+        let ny_v = nv * n;
+        let ss = self.s.as_mut_slice();
+        for i in 0..n {
+            let mi = &ms[i * n..(i + 1) * n];
+            let yi = &self.ys[i * rows..(i + 1) * rows];
+            for (bi, &b) in self.vc.iter().enumerate() {
+                let col = &mut ss[(i * nv + bi) * ny_v..(i * nv + bi + 1) * ny_v];
+                for (ai, &va) in self.vc.iter().enumerate() {
+                    let hab = h * a(i, va, b);
+                    for (k, &mk) in mi.iter().enumerate() {
+                        col[k * nv + ai] = -mk * hab;
+                    }
+                    for pi in 0..np {
+                        let c = h2 * self.apv[i * nv * np + bi * np + pi];
+                        let y = &yi[(ai * np + pi) * n..(ai * np + pi + 1) * n];
+                        for (k, &yk) in y.iter().enumerate() {
+                            col[k * nv + ai] -= yk * c;
+                        }
+                    }
+                }
+                col[i * nv + bi] += 1.0;
+            }
+        }
+        Some(self.lu.factor(&self.s))
+    }
+
+    /// dst (n × cols, column-major) = M src, or Mᵀ src.
+    fn m_mul(m: &DMatrix<f64>, transpose: bool, dst: &mut [f64], src: &[f64], cols: usize) {
+        let n = m.nrows();
+        let mv = if transpose { fref(m).transpose() } else { fref(m) };
+        faer::linalg::matmul::matmul(
+            MatMut::from_column_major_slice_mut(dst, n, cols),
+            Accum::Replace,
+            mv,
+            MatRef::from_column_major_slice(src, n, cols),
+            1.0,
+            Par::Seq,
+        );
+    }
+
+    /// b ← J⁻¹ b (after a successful [`factor`](Self::factor)), b node-major (n·NX rows):
+    /// x_V = S⁻¹(b_V − J_VP b_P), x_P = b_P − J_PV x_V.
+    pub(crate) fn solve_mut(&mut self, b: &mut DMatrix<f64>) {
+        let (n, nx, np, nv, k) = (self.n, self.nx, self.pc.len(), self.vc.len(), b.ncols());
+        assert_eq!(b.nrows(), n * nx, "KronSchur::solve_mut: rows");
+        if nv == 0 {
+            return;
+        }
+        let width = np.max(nv) * k;
+        for w in [&mut self.z, &mut self.r] {
+            if w.len() < n * width {
+                w.resize(n * width, 0.0);
+            }
+        }
+        if self.bv.len() < nv * n * k {
+            self.bv.resize(nv * n * k, 0.0);
+        }
+        let h = self.h;
+        let bs = b.as_mut_slice();
+        let bv = &mut self.bv[..nv * n * k];
+        // b_V, and −J_VP b_P = h M z with z[j, (c, a)] = Σ_p A_j[a, p] b_P[(j, p), c], over the
+        // columns from the first with b_P ≠ 0 to the last (the SQP's control columns have
+        // b_P = 0 when the kinematic rows do not depend on u).
+        let nonzero = |c: usize| (0..n).any(|j| self.pc.iter().any(|&p| bs[c * n * nx + j * nx + p] != 0.0));
+        let c0 = (0..k).find(|&c| nonzero(c));
+        let c1 = (0..k).rev().find(|&c| nonzero(c));
+        for c in 0..k {
+            let col = &bs[c * n * nx..(c + 1) * n * nx];
+            let dst = &mut bv[c * nv * n..(c + 1) * nv * n];
+            for j in 0..n {
+                for (ai, &v) in self.vc.iter().enumerate() {
+                    dst[j * nv + ai] = col[j * nx + v];
+                }
+            }
+        }
+        if let (Some(c0), Some(c1)) = (c0, c1) {
+            let kk = c1 + 1 - c0;
+            let z = &mut self.z[..n * nv * kk];
+            for c in c0..=c1 {
+                let col = &bs[c * n * nx..(c + 1) * n * nx];
+                for j in 0..n {
+                    let avp = &self.avp[j * nv * np..(j + 1) * nv * np];
+                    for ai in 0..nv {
+                        let mut s = 0.0;
+                        for (pi, &p) in self.pc.iter().enumerate() {
+                            s += avp[pi * nv + ai] * col[j * nx + p];
+                        }
+                        z[((c - c0) * nv + ai) * n + j] = s;
+                    }
+                }
+            }
+            let r = &mut self.r[..n * nv * kk];
+            Self::m_mul(&self.m, false, r, z, nv * kk);
+            for c in c0..=c1 {
+                let dst = &mut bv[c * nv * n..(c + 1) * nv * n];
+                for ai in 0..nv {
+                    let rc = &r[((c - c0) * nv + ai) * n..((c - c0) * nv + ai + 1) * n];
+                    for (j, &rv) in rc.iter().enumerate() {
+                        dst[j * nv + ai] += h * rv;
+                    }
+                }
+            }
+        }
+        self.lu.solve_columns(bv, k);
+        // x_P = b_P + h M w, w[j, (c, p)] = Σ_b A_j[p, b] x_V[(j, b), c].
+        let w = &mut self.z[..n * np * k];
+        for c in 0..k {
+            let xv = &bv[c * nv * n..(c + 1) * nv * n];
+            for j in 0..n {
+                let apv = &self.apv[j * nv * np..(j + 1) * nv * np];
+                for pi in 0..np {
+                    let mut s = 0.0;
+                    for bi in 0..nv {
+                        s += apv[bi * np + pi] * xv[j * nv + bi];
+                    }
+                    w[(c * np + pi) * n + j] = s;
+                }
+            }
+        }
+        let q = &mut self.r[..n * np * k];
+        Self::m_mul(&self.m, false, q, w, np * k);
+        for c in 0..k {
+            let col = &mut bs[c * n * nx..(c + 1) * n * nx];
+            let xv = &bv[c * nv * n..(c + 1) * nv * n];
+            for j in 0..n {
+                for (pi, &p) in self.pc.iter().enumerate() {
+                    col[j * nx + p] += h * q[(c * np + pi) * n + j];
+                }
+                for (ai, &v) in self.vc.iter().enumerate() {
+                    col[j * nx + v] = xv[j * nv + ai];
+                }
+            }
+        }
+    }
+
+    /// b ← J⁻ᵀ b: Sᵀ x_V = b_V − J_PVᵀ b_P, x_P = b_P − J_VPᵀ x_V.
+    pub(crate) fn solve_transpose_mut(&mut self, b: &mut DVector<f64>) {
+        let (n, nx, np, nv) = (self.n, self.nx, self.pc.len(), self.vc.len());
+        assert_eq!(b.nrows(), n * nx, "KronSchur::solve_transpose_mut: rows");
+        if nv == 0 {
+            return;
+        }
+        let width = np.max(nv);
+        for w in [&mut self.z, &mut self.r] {
+            if w.len() < n * width {
+                w.resize(n * width, 0.0);
+            }
+        }
+        let h = self.h;
+        // t_p = Mᵀ b_p; b_V − J_PVᵀ b_P = b_V + h Σ_p A_i[p, b] t_p[i].
+        let bp = &mut self.z[..n * np];
+        for j in 0..n {
+            for (pi, &p) in self.pc.iter().enumerate() {
+                bp[pi * n + j] = b[j * nx + p];
+            }
+        }
+        let t = &mut self.r[..n * np];
+        Self::m_mul(&self.m, true, t, bp, np);
+        for i in 0..n {
+            let apv = &self.apv[i * nv * np..(i + 1) * nv * np];
+            for (bi, &v) in self.vc.iter().enumerate() {
+                let mut s = 0.0;
+                for pi in 0..np {
+                    s += apv[bi * np + pi] * t[pi * n + i];
+                }
+                self.tv[i * nv + bi] = b[i * nx + v] + h * s;
+            }
+        }
+        self.lu.solve_transpose_mut(&mut self.tv);
+        // u_a = Mᵀ x_a; x_P = b_P + h Σ_a A_i[a, p] u_a[i].
+        let xa = &mut self.z[..n * nv];
+        for j in 0..n {
+            for ai in 0..nv {
+                xa[ai * n + j] = self.tv[j * nv + ai];
+            }
+        }
+        let u = &mut self.r[..n * nv];
+        Self::m_mul(&self.m, true, u, xa, nv);
+        for i in 0..n {
+            let avp = &self.avp[i * nv * np..(i + 1) * nv * np];
+            for (pi, &p) in self.pc.iter().enumerate() {
+                let mut s = 0.0;
+                for ai in 0..nv {
+                    s += avp[pi * nv + ai] * u[ai * n + i];
+                }
+                b[i * nx + p] += h * s;
+            }
+            for (ai, &v) in self.vc.iter().enumerate() {
+                b[i * nx + v] = self.tv[i * nv + ai];
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// Random M (n × n) and node Jacobians (nx × nx each) with A_j[P, P] = 0.
+    fn data(n: usize, nx: usize, pc: &[usize], seed: u64) -> (DMatrix<f64>, Vec<DMatrix<f64>>) {
+        let mut r = rand_chacha::ChaCha12Rng::seed_from_u64(seed);
+        let m = DMatrix::from_fn(n, n, |_, _| r.random_range(-0.3..0.3));
+        let a = (0..n)
+            .map(|_| {
+                DMatrix::from_fn(nx, nx, |i, l| {
+                    if pc.contains(&i) && pc.contains(&l) { 0.0 } else { r.random_range(-1.0..1.0) }
+                })
+            })
+            .collect();
+        (m, a)
+    }
+
+    /// J = I − h (M ⊗ ·) blockdiag(A_j), densely.
+    fn dense(m: &DMatrix<f64>, a: &[DMatrix<f64>], h: f64) -> DMatrix<f64> {
+        let (n, nx) = (m.nrows(), a[0].nrows());
+        DMatrix::from_fn(n * nx, n * nx, |r, c| {
+            let (k, l, i, q) = (r / nx, r % nx, c / nx, c % nx);
+            f64::from(u8::from(r == c)) - h * m[(k, i)] * a[i][(l, q)]
+        })
+    }
+
+    #[test]
+    fn structured_solves_agree_with_the_dense_full_lu() {
+        let (n, nx, h) = (9, 4, 0.7);
+        let pc = vec![0, 2];
+        let (m, a) = data(n, nx, &pc, 11);
+        let j = dense(&m, &a, h);
+        let mut ks = KronSchur::new(m, nx, pc);
+        assert_eq!(ks.factor(h, |jn, i, l| a[jn][(i, l)]), Some(true));
+        let mut full = DenseLu::new(n * nx);
+        assert!(full.factor(&j));
+        let mut r = rand_chacha::ChaCha12Rng::seed_from_u64(12);
+        let mut b = DMatrix::from_fn(n * nx, 6, |_, _| r.random_range(-1.0..1.0));
+        // Columns 0 and 5 with b_P = 0: the J_VP b_P product skips them.
+        for c in [0, 5] {
+            for k in 0..n {
+                b[(k * nx, c)] = 0.0;
+                b[(k * nx + 2, c)] = 0.0;
+            }
+        }
+        let (mut x, mut y) = (b.clone(), b.clone());
+        ks.solve_mut(&mut x);
+        full.solve_mut(&mut y);
+        // Both backward stable on a well-conditioned J: agreement to rounding.
+        assert!((&x - &y).norm() <= 1e-13 * y.norm(), "{}", (&x - &y).norm());
+        assert!((&j * &x - &b).norm() <= 1e-13 * b.norm());
+        let c = DVector::from_fn(n * nx, |i, _| (i as f64).cos());
+        let (mut xt, mut yt) = (c.clone(), c.clone());
+        ks.solve_transpose_mut(&mut xt);
+        full.solve_transpose_mut(&mut yt);
+        assert!((&xt - &yt).norm() <= 1e-13 * yt.norm());
+        assert!((j.transpose() * &xt - &c).norm() <= 1e-13 * c.norm());
+    }
+
+    #[test]
+    fn wrong_structure_and_empty_complement() {
+        let (n, nx, h) = (5, 3, 0.4);
+        let (m, mut a) = data(n, nx, &[0, 1], 3);
+        let mut ks = KronSchur::new(m.clone(), nx, vec![0, 1]);
+        a[3][(1, 0)] = 1e-300;
+        assert_eq!(ks.factor(h, |j, i, l| a[j][(i, l)]), None);
+        // All components in P (ẋ independent of x): J = I.
+        let mut ks = KronSchur::new(m, 1, vec![0]);
+        assert_eq!(ks.factor(h, |_, _, _| 0.0), Some(true));
+        let mut b = DMatrix::from_element(n, 2, 2.5);
+        ks.solve_mut(&mut b);
+        assert!(b.iter().all(|&v| v == 2.5));
+    }
+}

@@ -122,8 +122,18 @@ pub fn rows(
     Ok((campaign, rows))
 }
 
+/// What a campaign prints besides its files.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Print {
+    /// No progress bar and no summary paragraph (errors are still printed).
+    pub quiet: bool,
+    /// The summary as one JSON object (the contents of `summary.json`) instead of the
+    /// paragraph; no progress bar.
+    pub json: bool,
+}
+
 /// Run the campaign; returns the exit code (2 bad arguments, 1 a failed run or write).
-pub fn run(s: &Scenario, out: &Path, seed: u64, runs: usize, shard: Option<&str>) -> i32 {
+pub fn run(s: &Scenario, out: &Path, seed: u64, runs: usize, shard: Option<&str>, print: Print) -> i32 {
     let shard = match shard.map(Shard::parse).transpose() {
         Ok(v) => v,
         Err(e) => {
@@ -132,7 +142,11 @@ pub fn run(s: &Scenario, out: &Path, seed: u64, runs: usize, shard: Option<&str>
         }
     };
     let mine = shard.unwrap_or(Shard::ALL).runs(runs).count();
-    let bar = indicatif::ProgressBar::new(mine as u64);
+    let bar = if print.quiet || print.json {
+        indicatif::ProgressBar::hidden()
+    } else {
+        indicatif::ProgressBar::new(mine as u64)
+    };
     bar.set_style(
         indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} runs, {elapsed} (eta {eta})")
             .expect("valid template")
@@ -153,7 +167,12 @@ pub fn run(s: &Scenario, out: &Path, seed: u64, runs: usize, shard: Option<&str>
         eprintln!("error: writing results: {e}");
         return 1;
     }
-    print_summary(&retrieval_mc::summarize(&rows), &dir);
+    let summary = retrieval_mc::summarize(&rows);
+    if print.json {
+        println!("{}", serde_json::to_string(&summary).expect("serialisable"));
+    } else if !print.quiet {
+        print_summary(&summary, &dir);
+    }
     0
 }
 

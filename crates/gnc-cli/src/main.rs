@@ -55,7 +55,8 @@ enum Command {
         #[arg(long)]
         quiet: bool,
         /// Print one JSON summary object on stdout instead of the table: the suite's, or for one
-        /// scenario its `summary.json` (metrics, counts, measured times, files).
+        /// scenario (or a Monte Carlo campaign) its `summary.json` (metrics, counts, measured
+        /// times, files; a campaign's terminal-error distribution).
         #[arg(long)]
         json: bool,
     },
@@ -92,7 +93,7 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
-        Command::Run { scenario, out, seed, monte_carlo: Some(n), shard, .. } => {
+        Command::Run { scenario, out, seed, monte_carlo: Some(n), shard, quiet, json, .. } => {
             let s = match scenario.as_deref().map(scenario::load) {
                 Some(Ok(s)) => s,
                 Some(Err(e)) => {
@@ -105,7 +106,8 @@ fn main() -> ExitCode {
                 }
             };
             let seed = seed.unwrap_or(s.seed);
-            code(cmd_montecarlo::run(&s, &out, seed, n, shard.as_deref()))
+            let print = cmd_montecarlo::Print { quiet, json };
+            code(cmd_montecarlo::run(&s, &out, seed, n, shard.as_deref(), print))
         }
         Command::Merge(args) => code(cmd_merge::run(&args)),
         Command::Run { scenario, out, seed, resume, preset, quiet, json, .. } => {

@@ -50,3 +50,19 @@ fn shards_merged_are_the_unsharded_campaign_byte_for_byte() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--shard"));
 }
+
+#[test]
+fn json_prints_the_campaign_summary_file_and_quiet_prints_nothing() {
+    let d = scratch("json");
+    std::fs::write(d.join("short.toml"), SHORT).unwrap();
+    let o = gnc(&["run", "short.toml", "--monte-carlo", "2", "--json", "--out", "a"], &d);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let printed: serde_json::Value = serde_json::from_slice(&o.stdout).expect("one JSON object on stdout");
+    let file = std::fs::read_to_string(d.join("a/short-retrieval/monte-carlo/summary.json")).unwrap();
+    let file: serde_json::Value = serde_json::from_str(&file).unwrap();
+    assert_eq!(printed, file);
+    assert_eq!(printed["runs"], 2);
+    let o = gnc(&["run", "short.toml", "--monte-carlo", "2", "--quiet", "--out", "b"], &d);
+    assert!(o.status.success());
+    assert!(o.stdout.is_empty(), "{}", String::from_utf8_lossy(&o.stdout));
+}

@@ -181,48 +181,50 @@ impl KronSchur {
         if self.bv.len() < nv * n * k {
             self.bv.resize(nv * n * k, 0.0);
         }
-        let h = self.h;
+        let (h, pc, vc) = (self.h, &self.pc, &self.vc);
+        let ny = n * nx;
         let bs = b.as_mut_slice();
         let bv = &mut self.bv[..nv * n * k];
-        // b_V, and −J_VP b_P = h M z with z[j, (c, a)] = Σ_p A_j[a, p] b_P[(j, p), c], over the
-        // columns from the first with b_P ≠ 0 to the last (the SQP's control columns have
-        // b_P = 0 when the kinematic rows do not depend on u).
-        let nonzero = |c: usize| (0..n).any(|j| self.pc.iter().any(|&p| bs[c * n * nx + j * nx + p] != 0.0));
-        let c0 = (0..k).find(|&c| nonzero(c));
-        let c1 = (0..k).rev().find(|&c| nonzero(c));
-        for c in 0..k {
-            let col = &bs[c * n * nx..(c + 1) * n * nx];
-            let dst = &mut bv[c * nv * n..(c + 1) * nv * n];
-            for j in 0..n {
-                for (ai, &v) in self.vc.iter().enumerate() {
-                    dst[j * nv + ai] = col[j * nx + v];
+        // Loops node by node (`chunks_exact`): one bounds check per node, not per entry.
+        for (col, dst) in bs.chunks_exact(ny).zip(bv.chunks_exact_mut(nv * n)) {
+            for (node, d) in col.chunks_exact(nx).zip(dst.chunks_exact_mut(nv)) {
+                for (dv, &v) in d.iter_mut().zip(vc) {
+                    *dv = node[v];
                 }
             }
         }
+        // −J_VP b_P = h M z with z[j, (c, a)] = Σ_p A_j[a, p] b_P[(j, p), c], over the
+        // columns from the first with b_P ≠ 0 to the last (the SQP's control columns have
+        // b_P = 0 when the kinematic rows do not depend on u).
+        let nonzero = |c: usize| {
+            bs[c * ny..(c + 1) * ny].chunks_exact(nx).any(|node| pc.iter().any(|&p| node[p] != 0.0))
+        };
+        let c0 = (0..k).find(|&c| nonzero(c));
+        let c1 = (0..k).rev().find(|&c| nonzero(c));
         if let (Some(c0), Some(c1)) = (c0, c1) {
             let kk = c1 + 1 - c0;
             let z = &mut self.z[..n * nv * kk];
-            for c in c0..=c1 {
-                let col = &bs[c * n * nx..(c + 1) * n * nx];
-                for j in 0..n {
-                    let avp = &self.avp[j * nv * np..(j + 1) * nv * np];
-                    for ai in 0..nv {
+            for (col, zc) in bs[c0 * ny..(c1 + 1) * ny].chunks_exact(ny).zip(z.chunks_exact_mut(nv * n)) {
+                for (ai, za) in zc.chunks_exact_mut(n).enumerate() {
+                    for ((zj, node), avp) in
+                        za.iter_mut().zip(col.chunks_exact(nx)).zip(self.avp.chunks_exact(nv * np))
+                    {
                         let mut s = 0.0;
-                        for (pi, &p) in self.pc.iter().enumerate() {
-                            s += avp[pi * nv + ai] * col[j * nx + p];
+                        for (pi, &p) in pc.iter().enumerate() {
+                            s += avp[pi * nv + ai] * node[p];
                         }
-                        z[((c - c0) * nv + ai) * n + j] = s;
+                        *zj = s;
                     }
                 }
             }
             let r = &mut self.r[..n * nv * kk];
             Self::m_mul(&self.m, false, r, z, nv * kk);
-            for c in c0..=c1 {
-                let dst = &mut bv[c * nv * n..(c + 1) * nv * n];
-                for ai in 0..nv {
-                    let rc = &r[((c - c0) * nv + ai) * n..((c - c0) * nv + ai + 1) * n];
-                    for (j, &rv) in rc.iter().enumerate() {
-                        dst[j * nv + ai] += h * rv;
+            for (dst, rc) in
+                bv[c0 * nv * n..(c1 + 1) * nv * n].chunks_exact_mut(nv * n).zip(r.chunks_exact(nv * n))
+            {
+                for (ai, ra) in rc.chunks_exact(n).enumerate() {
+                    for (d, &rv) in dst.chunks_exact_mut(nv).zip(ra) {
+                        d[ai] += h * rv;
                     }
                 }
             }
@@ -230,30 +232,32 @@ impl KronSchur {
         self.lu.solve_columns(bv, k);
         // x_P = b_P + h M w, w[j, (c, p)] = Σ_b A_j[p, b] x_V[(j, b), c].
         let w = &mut self.z[..n * np * k];
-        for c in 0..k {
-            let xv = &bv[c * nv * n..(c + 1) * nv * n];
-            for j in 0..n {
-                let apv = &self.apv[j * nv * np..(j + 1) * nv * np];
-                for pi in 0..np {
+        for (xv, wc) in bv.chunks_exact(nv * n).zip(w.chunks_exact_mut(np * n)) {
+            for (pi, wp) in wc.chunks_exact_mut(n).enumerate() {
+                for ((wj, xn), apv) in
+                    wp.iter_mut().zip(xv.chunks_exact(nv)).zip(self.apv.chunks_exact(nv * np))
+                {
                     let mut s = 0.0;
-                    for bi in 0..nv {
-                        s += apv[bi * np + pi] * xv[j * nv + bi];
+                    for (bi, &x) in xn.iter().enumerate() {
+                        s += apv[bi * np + pi] * x;
                     }
-                    w[(c * np + pi) * n + j] = s;
+                    *wj = s;
                 }
             }
         }
         let q = &mut self.r[..n * np * k];
         Self::m_mul(&self.m, false, q, w, np * k);
-        for c in 0..k {
-            let col = &mut bs[c * n * nx..(c + 1) * n * nx];
-            let xv = &bv[c * nv * n..(c + 1) * nv * n];
-            for j in 0..n {
-                for (pi, &p) in self.pc.iter().enumerate() {
-                    col[j * nx + p] += h * q[(c * np + pi) * n + j];
+        for ((col, qc), xv) in
+            bs.chunks_exact_mut(ny).zip(q.chunks_exact(np * n)).zip(bv.chunks_exact(nv * n))
+        {
+            for (&p, qp) in pc.iter().zip(qc.chunks_exact(n)) {
+                for (node, &qv) in col.chunks_exact_mut(nx).zip(qp) {
+                    node[p] += h * qv;
                 }
-                for (ai, &v) in self.vc.iter().enumerate() {
-                    col[j * nx + v] = xv[j * nv + ai];
+            }
+            for (node, xn) in col.chunks_exact_mut(nx).zip(xv.chunks_exact(nv)) {
+                for (&v, &x) in vc.iter().zip(xn) {
+                    node[v] = x;
                 }
             }
         }

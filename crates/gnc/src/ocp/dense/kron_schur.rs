@@ -133,14 +133,15 @@ impl KronSchur {
                 let col = &mut ss[(i * nv + bi) * ny_v..(i * nv + bi + 1) * ny_v];
                 for (ai, &va) in self.vc.iter().enumerate() {
                     let hab = h * a(i, va, b);
-                    for (k, &mk) in mi.iter().enumerate() {
-                        col[k * nv + ai] = -mk * hab;
+                    // Row (k, a) at k·|V| + a: node by node.
+                    for (cn, &mk) in col.chunks_exact_mut(nv).zip(mi) {
+                        cn[ai] = -mk * hab;
                     }
                     for pi in 0..np {
                         let c = h2 * self.apv[i * nv * np + bi * np + pi];
                         let y = &yi[(ai * np + pi) * n..(ai * np + pi + 1) * n];
-                        for (k, &yk) in y.iter().enumerate() {
-                            col[k * nv + ai] -= yk * c;
+                        for (cn, &yk) in col.chunks_exact_mut(nv).zip(y) {
+                            cn[ai] -= yk * c;
                         }
                     }
                 }

@@ -1,8 +1,9 @@
 //! Dense kernels of the optimal-control layer, apart from the algorithms that use them: the LU
 //! factorisation of the dynamics Jacobian ([`lu`]) and its block elimination on an identity
 //! block, of a dense matrix ([`schur_lu`]) or straight from the LGL integral form's structure
-//! (`kron_schur`, the transcription's), the matrix products and Cholesky factorisation of the SQP's condensing
-//! (`kernels`), and the dense Goldfarb–Idnani QP solver ([`qp`]) of the condensed subproblem.
+//! (`kron_schur`, the transcription's), the matrix products and Cholesky factorisation of the
+//! SQP's condensing (`kernels`), and the dense Goldfarb–Idnani QP solver ([`qp`]) of the
+//! condensed subproblem.
 //!
 //! [`lu`] and [`qp`] are also reachable under their former paths `gnc::ocp::dense_lu` and
 //! `gnc::ocp::qp_dense`.

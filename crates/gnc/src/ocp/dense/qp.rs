@@ -539,7 +539,7 @@ impl DenseQp {
         let (n, q) = (self.n, self.active.len());
         for c in (q + 1..n).rev() {
             let (cc, ss) = (self.d[c - 1], self.d[c]);
-            let hyp = givens_norm(cc, ss);
+            let hyp = cc.hypot(ss);
             if hyp == 0.0 {
                 continue;
             }
@@ -581,7 +581,7 @@ impl DenseQp {
         let q = q - 1;
         for c in k..q {
             let (cc, ss) = (self.r[(c, c)], self.r[(c + 1, c)]);
-            let hyp = givens_norm(cc, ss);
+            let hyp = cc.hypot(ss);
             if hyp == 0.0 {
                 continue;
             }
@@ -620,12 +620,4 @@ impl DenseQp {
         }
         status
     }
-}
-
-/// √(c² + s²) for a Givens rotation: the plain formula where it cannot over- or underflow
-/// (libm's `hypot` costs several times more, and the rotations run O(n) times per active-set
-/// change), `hypot` outside that range.
-fn givens_norm(c: f64, s: f64) -> f64 {
-    let q = c * c + s * s;
-    if q > 1e-280 && q < 1e280 { q.sqrt() } else { c.hypot(s) }
 }

@@ -81,11 +81,6 @@ pub(crate) fn gemm_nt(dst: &mut DMatrix<f64>, a: &DMatrix<f64>, b: &DMatrix<f64>
     );
 }
 
-/// dst −= a b.
-pub(crate) fn gemm_sub(dst: &mut DMatrix<f64>, a: &DMatrix<f64>, b: &DMatrix<f64>) {
-    faer::linalg::matmul::matmul(fmut(dst), faer::Accum::Add, fref(a), fref(b), -1.0, Par::Seq);
-}
-
 /// y = β y + α a x (faer's SIMD matrix–vector product, sequential; y and x contiguous).
 pub(crate) fn gemv(y: &mut [f64], alpha: f64, a: &DMatrix<f64>, x: &[f64], beta: f64) {
     let (m, n) = a.shape();

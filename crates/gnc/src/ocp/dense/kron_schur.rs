@@ -4,8 +4,8 @@
 //! at node k+1).
 //!
 //! For a set P of state components with A_j[P, P] = 0 at every node (the kinematic rows of a
-//! mechanical model), J[P, P] = I exactly and J is eliminated on P as in `schur_lu`, but
-//! without forming J: with V the other components,
+//! mechanical model), J[P, P] = I exactly and J is eliminated on P (J = [[I, 0], [J_VP, I]] ·
+//! [[I, J_PV], [0, S]], S = J_VV − J_VP J_PV, only S LU-factorised), without forming J: with V the other components,
 //! J_PV = −h (M ⊗ ·) blockdiag(A_j[P, V]), J_VP = −h (M ⊗ ·) blockdiag(A_j[V, P]) and
 //! J_VV = I − h (M ⊗ ·) blockdiag(A_j[V, V]), so
 //!
@@ -323,6 +323,38 @@ impl KronSchur {
     }
 }
 
+/// The largest set P of state components with ∂f_i/∂x_l = 0 for all i, l ∈ P (an independent
+/// set, self-loops excluded, of the graph i → l when `pattern[i * nx + l]`): exhaustive up to
+/// 12 states, greedy (fewest edges first) beyond. Sorted.
+pub(crate) fn independent_states(pattern: &[bool], nx: usize) -> Vec<usize> {
+    let edge = |i: usize, l: usize| pattern[i * nx + l] || pattern[l * nx + i];
+    let ok = |set: &[usize]| set.iter().all(|&i| set.iter().all(|&l| !edge(i, l)));
+    if nx <= 12 {
+        let mut best: Vec<usize> = Vec::new();
+        for mask in 1u32..(1 << nx) {
+            if (mask.count_ones() as usize) <= best.len() {
+                continue;
+            }
+            let set: Vec<usize> = (0..nx).filter(|&i| mask & (1 << i) != 0).collect();
+            if ok(&set) {
+                best = set;
+            }
+        }
+        return best;
+    }
+    let mut order: Vec<usize> = (0..nx).collect();
+    order.sort_by_key(|&i| (0..nx).filter(|&l| edge(i, l)).count());
+    let mut set = Vec::new();
+    for i in order {
+        set.push(i);
+        if !ok(&set) {
+            set.pop();
+        }
+    }
+    set.sort_unstable();
+    set
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -397,5 +429,26 @@ mod tests {
         let mut b = DMatrix::from_element(n, 2, 2.5);
         ks.solve_mut(&mut b);
         assert!(b.iter().all(|&v| v == 2.5));
+    }
+
+    #[test]
+    fn independent_states_of_a_mechanical_pattern() {
+        // [θ, θ′, Λ, Λ′]: θ̇ = θ′, Λ̇ = Λ′, the accelerations depend on everything.
+        let t = true;
+        let f = false;
+        let pat = [f, t, f, f, t, t, t, t, f, f, f, t, t, t, t, t];
+        assert_eq!(independent_states(&pat, 4), vec![0, 2]);
+        // No structure: nothing to split.
+        assert!(independent_states(&[true; 9], 3).is_empty());
+        // Greedy beyond 12 states: 13 decoupled double integrators' positions.
+        let nx = 26;
+        let mut pat = vec![false; nx * nx];
+        for i in 0..13 {
+            pat[(2 * i) * nx + 2 * i + 1] = true;
+            pat[(2 * i + 1) * nx + 2 * i + 1] = true;
+        }
+        let set = independent_states(&pat, nx);
+        assert_eq!(set.len(), 13);
+        assert!(set.iter().all(|&i| !pat[i * nx + i]));
     }
 }

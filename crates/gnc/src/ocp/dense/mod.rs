@@ -1,7 +1,6 @@
 //! Dense kernels of the optimal-control layer, apart from the algorithms that use them: the LU
 //! factorisation of the dynamics Jacobian ([`lu`]) and its block elimination on an identity
-//! block, of a dense matrix ([`schur_lu`]) or straight from the LGL integral form's structure
-//! (`kron_schur`, the transcription's), the matrix products and Cholesky factorisation of the
+//! block straight from the LGL integral form's structure (`kron_schur`), the matrix products and Cholesky factorisation of the
 //! SQP's condensing (`kernels`), and the dense Goldfarb–Idnani QP solver ([`qp`]) of the
 //! condensed subproblem.
 //!
@@ -12,7 +11,6 @@ pub(crate) mod kernels;
 pub(crate) mod kron_schur;
 pub mod lu;
 pub mod qp;
-pub mod schur_lu;
 
 pub use lu::DenseLu;
 pub use qp::{DenseQp, DenseQpSettings, QpStatus, RowKind};

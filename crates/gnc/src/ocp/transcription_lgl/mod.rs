@@ -42,8 +42,7 @@ pub use solver::{LglSolution, LglSolver};
 
 use super::OcpError;
 use super::dense::DenseLu;
-use super::dense::kron_schur::KronSchur;
-use super::dense::schur_lu::independent_states;
+use super::dense::kron_schur::{KronSchur, independent_states};
 use super::lgl::Lgl;
 use super::problem::{Ocp, OcpCost, ParametricDynamics, PathConstraints, check_tf_bounds};
 use crate::scalar::cst;
@@ -159,7 +158,7 @@ pub struct LglTranscription<M, C, P, const NX: usize, const NU: usize, const NG:
     // the full LU is needed (`jy_current` when it matches the last linearisation).
     jy: DMatrix<f64>,
     jy_current: bool,
-    // Integral form: the states whose rates do not depend on them (`schur_lu`), from the
+    // Integral form: the states whose rates do not depend on them (`independent_states`), from the
     // union of the nonzero patterns of ∂f/∂x seen so far, and J_y's block elimination on them
     // from the node Jacobians (`kron_schur`); `schur_on` when the current factors are the
     // block elimination's.

@@ -79,12 +79,7 @@ where
         }
         cost += self.ocp.cost.mayer_p(self.t[n], &self.node_x(y, w, n), &p);
         self.residuals_from_nodes(y, w, c, g);
-        if !cost.is_finite() {
-            return Err(OcpError::NonFinite { what: "cost" });
-        }
-        finite(c, "dynamics")?;
-        finite(g, "constraints")?;
-        Ok(cost)
+        checked_values(cost, c, g)
     }
 
     fn eval_linearize(
@@ -108,12 +103,7 @@ where
         }
         cost += self.mayer;
         self.residuals_from_nodes(y, w, c, g);
-        if !cost.is_finite() {
-            return Err(OcpError::NonFinite { what: "cost" });
-        }
-        finite(c, "dynamics")?;
-        finite(g, "constraints")?;
-        Ok(Some(cost))
+        checked_values(cost, c, g).map(Some)
     }
 
     fn linearize(
@@ -770,4 +760,14 @@ where
             }
         }
     }
+}
+
+/// The objective value once it, c and g are known finite (`eval` and `eval_linearize`).
+fn checked_values(cost: f64, c: &[f64], g: &[f64]) -> Result<f64, OcpError> {
+    if !cost.is_finite() {
+        return Err(OcpError::NonFinite { what: "cost" });
+    }
+    finite(c, "dynamics")?;
+    finite(g, "constraints")?;
+    Ok(cost)
 }

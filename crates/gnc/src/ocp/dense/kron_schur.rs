@@ -15,6 +15,11 @@
 //! |V|·|P| products of n × n matrices (one (|V||P|n) × n × n matmul), half the flops of the
 //! dense (|V|n)³ product, and no gather of J's blocks. The solves' products with J_VP and J_PV
 //! are alike: node-wise NX-sized products, then one product with M (or Mᵀ).
+//!
+//! Everything internal is component-major — S's row (a, k) at a·n + k, the node Jacobians'
+//! entries (i, l) as vectors over the nodes — so that S's assembly and the node-wise products
+//! run over contiguous node vectors (they vectorise); only the right-hand sides' gather and
+//! scatter touch the node-major order.
 
 use super::kernels::fref;
 use super::lu::DenseLu;
@@ -30,9 +35,8 @@ pub(crate) struct KronSchur {
     vc: Vec<usize>,
     m: DMatrix<f64>,
     h: f64,
-    // Node j's A_j[V, P] (|V| × |P|) and A_j[P, V] (|P| × |V|), column-major, node after node.
-    avp: Vec<f64>,
-    apv: Vec<f64>,
+    // A_j[i, l] over the nodes j: entry (i, l) at (i·NX + l)·n + j.
+    an: Vec<f64>,
     // The stacked M diag_j A_j[a, p], block (a, p) at rows (a·|P| + p)·n, and Y = that · M.
     xs: Vec<f64>,
     ys: Vec<f64>,
@@ -43,6 +47,8 @@ pub(crate) struct KronSchur {
     r: Vec<f64>,
     bv: Vec<f64>,
     tv: DVector<f64>,
+    // The right-hand sides with b_P ≠ 0.
+    packed: Vec<usize>,
 }
 
 impl KronSchur {
@@ -58,8 +64,7 @@ impl KronSchur {
             nx,
             m,
             h: 0.0,
-            avp: vec![0.0; n * nv * np],
-            apv: vec![0.0; n * nv * np],
+            an: vec![0.0; nx * nx * n],
             xs: vec![0.0; nv * np * n * n],
             ys: vec![0.0; nv * np * n * n],
             s: DMatrix::zeros(nv * n, nv * n),
@@ -68,6 +73,7 @@ impl KronSchur {
             r: Vec::new(),
             bv: Vec::new(),
             tv: DVector::zeros(nv * n),
+            packed: Vec::new(),
             pc,
             vc,
         }
@@ -78,39 +84,47 @@ impl KronSchur {
         &self.pc
     }
 
+    /// A_j[i, l] over the nodes j (after [`factor`](Self::factor)).
+    fn entry(&self, i: usize, l: usize) -> &[f64] {
+        let n = self.n;
+        &self.an[(i * self.nx + l) * n..(i * self.nx + l + 1) * n]
+    }
+
     /// Factorise J for the scale `h` and the node Jacobians, `a(j, i, l)` = A_{j+1}[i, l]
     /// (j = 0..n). `None` when some A_j[P, P] ≠ 0 (J[P, P] is not the identity: use a full LU),
     /// else whether J is nonsingular (the test of [`DenseLu::factor`] on S; det J = det S).
     pub(crate) fn factor(&mut self, h: f64, a: impl Fn(usize, usize, usize) -> f64) -> Option<bool> {
-        let (n, np, nv) = (self.n, self.pc.len(), self.vc.len());
+        let (n, nx, np, nv) = (self.n, self.nx, self.pc.len(), self.vc.len());
         for j in 0..n {
-            if self.pc.iter().any(|&p| self.pc.iter().any(|&q| a(j, p, q) != 0.0)) {
-                return None;
+            for i in 0..nx {
+                for l in 0..nx {
+                    self.an[(i * nx + l) * n + j] = a(j, i, l);
+                }
+            }
+        }
+        for &p in &self.pc {
+            for &q in &self.pc {
+                if self.entry(p, q).iter().any(|&v| v != 0.0) {
+                    return None;
+                }
             }
         }
         self.h = h;
         if nv == 0 {
             return Some(true);
         }
-        for j in 0..n {
-            for (pi, &p) in self.pc.iter().enumerate() {
-                for (ai, &v) in self.vc.iter().enumerate() {
-                    self.avp[j * nv * np + pi * nv + ai] = a(j, v, p);
-                    self.apv[j * nv * np + ai * np + pi] = a(j, p, v);
-                }
-            }
-        }
         // X (stacked), column j: M[:, j] A_j[a, p] per block (a, p).
         let rows = nv * np * n;
         let ms = self.m.as_slice();
-        for j in 0..n {
-            let mj = &ms[j * n..(j + 1) * n];
-            let col = &mut self.xs[j * rows..(j + 1) * rows];
-            for (q, blk) in col.chunks_exact_mut(n).enumerate() {
-                let (ai, pi) = (q / np, q % np);
-                let c = self.avp[j * nv * np + pi * nv + ai];
-                for (x, &mk) in blk.iter_mut().zip(mj) {
-                    *x = mk * c;
+        for (ai, &va) in self.vc.iter().enumerate() {
+            for (pi, &p) in self.pc.iter().enumerate() {
+                let q = ai * np + pi;
+                let c = &self.an[(va * nx + p) * n..(va * nx + p + 1) * n];
+                for (j, &cj) in c.iter().enumerate() {
+                    let blk = &mut self.xs[j * rows + q * n..j * rows + (q + 1) * n];
+                    for (x, &mk) in blk.iter_mut().zip(&ms[j * n..(j + 1) * n]) {
+                        *x = mk * cj;
+                    }
                 }
             }
         }
@@ -122,30 +136,31 @@ impl KronSchur {
             1.0,
             Par::Seq,
         );
-        // S column (i, b): δ − h M[k, i] A_i[a, b] − h² Σ_p Y_ap[k, i] A_i[p, b] in row (k, a).
+        // S column (b, i), block a (rows a·n + k):
+        // δ − h M[k, i] A_i[a, b] − h² Σ_p Y_ap[k, i] A_i[p, b].
         let h2 = h * h;
         let ny_v = nv * n;
+        let (an, ys) = (&self.an, &self.ys);
         let ss = self.s.as_mut_slice();
-        for i in 0..n {
-            let mi = &ms[i * n..(i + 1) * n];
-            let yi = &self.ys[i * rows..(i + 1) * rows];
-            for (bi, &b) in self.vc.iter().enumerate() {
-                let col = &mut ss[(i * nv + bi) * ny_v..(i * nv + bi + 1) * ny_v];
-                for (ai, &va) in self.vc.iter().enumerate() {
-                    let hab = h * a(i, va, b);
-                    // Row (k, a) at k·|V| + a: node by node.
-                    for (cn, &mk) in col.chunks_exact_mut(nv).zip(mi) {
-                        cn[ai] = -mk * hab;
+        for (bi, &b) in self.vc.iter().enumerate() {
+            for i in 0..n {
+                let mi = &ms[i * n..(i + 1) * n];
+                let yi = &ys[i * rows..(i + 1) * rows];
+                let col = &mut ss[(bi * n + i) * ny_v..(bi * n + i + 1) * ny_v];
+                for (ai, (&va, blk)) in self.vc.iter().zip(col.chunks_exact_mut(n)).enumerate() {
+                    let hab = h * an[(va * nx + b) * n + i];
+                    for (s, &mk) in blk.iter_mut().zip(mi) {
+                        *s = -mk * hab;
                     }
-                    for pi in 0..np {
-                        let c = h2 * self.apv[i * nv * np + bi * np + pi];
+                    for (pi, &p) in self.pc.iter().enumerate() {
+                        let c = h2 * an[(p * nx + b) * n + i];
                         let y = &yi[(ai * np + pi) * n..(ai * np + pi + 1) * n];
-                        for (cn, &yk) in col.chunks_exact_mut(nv).zip(y) {
-                            cn[ai] -= yk * c;
+                        for (s, &yk) in blk.iter_mut().zip(y) {
+                            *s -= yk * c;
                         }
                     }
                 }
-                col[i * nv + bi] += 1.0;
+                col[bi * n + i] += 1.0;
             }
         }
         Some(self.lu.factor(&self.s))
@@ -165,6 +180,18 @@ impl KronSchur {
         );
     }
 
+    /// out[j] = Σ_t coef_t[j] x_t[j] over the node vectors coef_t = A_·[row, cols[t]] and
+    /// x_t = `x[t·n..]` (a node-wise product with one row of the node Jacobians).
+    fn nodewise(&self, row: usize, cols: &[usize], x: &[f64], out: &mut [f64]) {
+        let n = self.n;
+        out.fill(0.0);
+        for (t, &l) in cols.iter().enumerate() {
+            for ((o, &c), &xv) in out.iter_mut().zip(self.entry(row, l)).zip(&x[t * n..(t + 1) * n]) {
+                *o += c * xv;
+            }
+        }
+    }
+
     /// b ← J⁻¹ b (after a successful [`factor`](Self::factor)), b node-major (n·NX rows):
     /// x_V = S⁻¹(b_V − J_VP b_P), x_P = b_P − J_PV x_V.
     pub(crate) fn solve_mut(&mut self, b: &mut DMatrix<f64>) {
@@ -182,86 +209,81 @@ impl KronSchur {
         if self.bv.len() < nv * n * k {
             self.bv.resize(nv * n * k, 0.0);
         }
-        let (h, pc, vc) = (self.h, &self.pc, &self.vc);
         let ny = n * nx;
+        let mut bv = std::mem::take(&mut self.bv);
+        let (mut z, mut r) = (std::mem::take(&mut self.z), std::mem::take(&mut self.r));
         let bs = b.as_mut_slice();
-        let bv = &mut self.bv[..nv * n * k];
-        // Loops node by node (`chunks_exact`): one bounds check per node, not per entry.
-        for (col, dst) in bs.chunks_exact(ny).zip(bv.chunks_exact_mut(nv * n)) {
-            for (node, d) in col.chunks_exact(nx).zip(dst.chunks_exact_mut(nv)) {
-                for (dv, &v) in d.iter_mut().zip(vc) {
-                    *dv = node[v];
+        // Gather b_V (component-major) and b_P (into r); −J_VP b_P = h M z with
+        // z_a = Σ_p A_·[a, p] b_p node-wise, for the columns with b_P ≠ 0 only (the SQP's
+        // control columns have b_P = 0 when the kinematic rows do not depend on u), packed.
+        let mut packed = std::mem::take(&mut self.packed);
+        packed.clear();
+        for (c, (col, dst)) in bs.chunks_exact(ny).zip(bv.chunks_exact_mut(nv * n)).enumerate() {
+            for (&v, d) in self.vc.iter().zip(dst.chunks_exact_mut(n)) {
+                for (dj, node) in d.iter_mut().zip(col.chunks_exact(nx)) {
+                    *dj = node[v];
+                }
+            }
+            let nz =
+                self.pc.iter().any(|&p| col.chunks_exact(nx).fold(false, |o, node| o | (node[p] != 0.0)));
+            if nz {
+                let slot = packed.len();
+                let bp = &mut r[slot * np * n..(slot + 1) * np * n];
+                for (&p, d) in self.pc.iter().zip(bp.chunks_exact_mut(n)) {
+                    for (dj, node) in d.iter_mut().zip(col.chunks_exact(nx)) {
+                        *dj = node[p];
+                    }
+                }
+                packed.push(c);
+            }
+        }
+        if !packed.is_empty() {
+            let kk = packed.len();
+            for slot in 0..kk {
+                for (ai, &va) in self.vc.iter().enumerate() {
+                    let (bp, za) = (&r[slot * np * n..(slot + 1) * np * n], &mut z[(slot * nv + ai) * n..]);
+                    self.nodewise(va, &self.pc, bp, &mut za[..n]);
+                }
+            }
+            let q = &mut r[..n * nv * kk];
+            Self::m_mul(&self.m, false, q, &z[..n * nv * kk], nv * kk);
+            let h = self.h;
+            for (slot, &c) in packed.iter().enumerate() {
+                let dst = &mut bv[c * nv * n..(c + 1) * nv * n];
+                for (d, &qv) in dst.iter_mut().zip(&q[slot * nv * n..(slot + 1) * nv * n]) {
+                    *d += h * qv;
                 }
             }
         }
-        // −J_VP b_P = h M z with z[j, (c, a)] = Σ_p A_j[a, p] b_P[(j, p), c], over the
-        // columns from the first with b_P ≠ 0 to the last (the SQP's control columns have
-        // b_P = 0 when the kinematic rows do not depend on u).
-        let nonzero = |c: usize| {
-            bs[c * ny..(c + 1) * ny].chunks_exact(nx).any(|node| pc.iter().any(|&p| node[p] != 0.0))
-        };
-        let c0 = (0..k).find(|&c| nonzero(c));
-        let c1 = (0..k).rev().find(|&c| nonzero(c));
-        if let (Some(c0), Some(c1)) = (c0, c1) {
-            let kk = c1 + 1 - c0;
-            let z = &mut self.z[..n * nv * kk];
-            for (col, zc) in bs[c0 * ny..(c1 + 1) * ny].chunks_exact(ny).zip(z.chunks_exact_mut(nv * n)) {
-                for (ai, za) in zc.chunks_exact_mut(n).enumerate() {
-                    for ((zj, node), avp) in
-                        za.iter_mut().zip(col.chunks_exact(nx)).zip(self.avp.chunks_exact(nv * np))
-                    {
-                        let mut s = 0.0;
-                        for (pi, &p) in pc.iter().enumerate() {
-                            s += avp[pi * nv + ai] * node[p];
-                        }
-                        *zj = s;
-                    }
-                }
-            }
-            let r = &mut self.r[..n * nv * kk];
-            Self::m_mul(&self.m, false, r, z, nv * kk);
-            for (dst, rc) in
-                bv[c0 * nv * n..(c1 + 1) * nv * n].chunks_exact_mut(nv * n).zip(r.chunks_exact(nv * n))
-            {
-                for (ai, ra) in rc.chunks_exact(n).enumerate() {
-                    for (d, &rv) in dst.chunks_exact_mut(nv).zip(ra) {
-                        d[ai] += h * rv;
-                    }
-                }
+        self.lu.solve_columns(&mut bv[..nv * n * k], k);
+        // x_P = b_P + h M w, w_p = Σ_b A_·[p, b] x_b node-wise.
+        for c in 0..k {
+            for (pi, &p) in self.pc.iter().enumerate() {
+                let (xv, wp) = (&bv[c * nv * n..(c + 1) * nv * n], &mut z[(c * np + pi) * n..]);
+                self.nodewise(p, &self.vc, xv, &mut wp[..n]);
             }
         }
-        self.lu.solve_columns(bv, k);
-        // x_P = b_P + h M w, w[j, (c, p)] = Σ_b A_j[p, b] x_V[(j, b), c].
-        let w = &mut self.z[..n * np * k];
-        for (xv, wc) in bv.chunks_exact(nv * n).zip(w.chunks_exact_mut(np * n)) {
-            for (pi, wp) in wc.chunks_exact_mut(n).enumerate() {
-                for ((wj, xn), apv) in
-                    wp.iter_mut().zip(xv.chunks_exact(nv)).zip(self.apv.chunks_exact(nv * np))
-                {
-                    let mut s = 0.0;
-                    for (bi, &x) in xn.iter().enumerate() {
-                        s += apv[bi * np + pi] * x;
-                    }
-                    *wj = s;
-                }
-            }
-        }
-        let q = &mut self.r[..n * np * k];
-        Self::m_mul(&self.m, false, q, w, np * k);
+        let q = &mut r[..n * np * k];
+        Self::m_mul(&self.m, false, q, &z[..n * np * k], np * k);
+        let h = self.h;
         for ((col, qc), xv) in
             bs.chunks_exact_mut(ny).zip(q.chunks_exact(np * n)).zip(bv.chunks_exact(nv * n))
         {
-            for (&p, qp) in pc.iter().zip(qc.chunks_exact(n)) {
+            for (&p, qp) in self.pc.iter().zip(qc.chunks_exact(n)) {
                 for (node, &qv) in col.chunks_exact_mut(nx).zip(qp) {
                     node[p] += h * qv;
                 }
             }
-            for (node, xn) in col.chunks_exact_mut(nx).zip(xv.chunks_exact(nv)) {
-                for (&v, &x) in vc.iter().zip(xn) {
+            for (&v, xa) in self.vc.iter().zip(xv.chunks_exact(n)) {
+                for (node, &x) in col.chunks_exact_mut(nx).zip(xa) {
                     node[v] = x;
                 }
             }
         }
+        self.bv = bv;
+        self.z = z;
+        self.r = r;
+        self.packed = packed;
     }
 
     /// b ← J⁻ᵀ b: Sᵀ x_V = b_V − J_PVᵀ b_P, x_P = b_P − J_VPᵀ x_V.
@@ -277,49 +299,48 @@ impl KronSchur {
                 w.resize(n * width, 0.0);
             }
         }
+        let (mut z, mut r) = (std::mem::take(&mut self.z), std::mem::take(&mut self.r));
+        let mut tv = std::mem::take(&mut self.tv);
         let h = self.h;
-        // t_p = Mᵀ b_p; b_V − J_PVᵀ b_P = b_V + h Σ_p A_i[p, b] t_p[i].
-        let bp = &mut self.z[..n * np];
-        for j in 0..n {
+        // t_p = Mᵀ b_p; b_V − J_PVᵀ b_P = b_V + h Σ_p A_·[p, b] t_p node-wise.
+        for (pi, &p) in self.pc.iter().enumerate() {
+            for j in 0..n {
+                z[pi * n + j] = b[j * nx + p];
+            }
+        }
+        Self::m_mul(&self.m, true, &mut r[..n * np], &z[..n * np], np);
+        let ts = tv.as_mut_slice();
+        for (bi, &v) in self.vc.iter().enumerate() {
+            let tb = &mut ts[bi * n..(bi + 1) * n];
+            tb.fill(0.0);
             for (pi, &p) in self.pc.iter().enumerate() {
-                bp[pi * n + j] = b[j * nx + p];
-            }
-        }
-        let t = &mut self.r[..n * np];
-        Self::m_mul(&self.m, true, t, bp, np);
-        for i in 0..n {
-            let apv = &self.apv[i * nv * np..(i + 1) * nv * np];
-            for (bi, &v) in self.vc.iter().enumerate() {
-                let mut s = 0.0;
-                for pi in 0..np {
-                    s += apv[bi * np + pi] * t[pi * n + i];
+                for ((t, &c), &tp) in tb.iter_mut().zip(self.entry(p, v)).zip(&r[pi * n..(pi + 1) * n]) {
+                    *t += c * tp;
                 }
-                self.tv[i * nv + bi] = b[i * nx + v] + h * s;
+            }
+            for (j, t) in tb.iter_mut().enumerate() {
+                *t = b[j * nx + v] + h * *t;
             }
         }
-        self.lu.solve_transpose_mut(&mut self.tv);
-        // u_a = Mᵀ x_a; x_P = b_P + h Σ_a A_i[a, p] u_a[i].
-        let xa = &mut self.z[..n * nv];
-        for j in 0..n {
-            for ai in 0..nv {
-                xa[ai * n + j] = self.tv[j * nv + ai];
-            }
-        }
-        let u = &mut self.r[..n * nv];
-        Self::m_mul(&self.m, true, u, xa, nv);
-        for i in 0..n {
-            let avp = &self.avp[i * nv * np..(i + 1) * nv * np];
-            for (pi, &p) in self.pc.iter().enumerate() {
-                let mut s = 0.0;
-                for ai in 0..nv {
-                    s += avp[pi * nv + ai] * u[ai * n + i];
+        self.lu.solve_transpose_mut(&mut tv);
+        // u_a = Mᵀ x_a; x_P = b_P + h Σ_a A_·[a, p] u_a node-wise.
+        let ts = tv.as_slice();
+        Self::m_mul(&self.m, true, &mut r[..n * nv], ts, nv);
+        for &p in &self.pc {
+            for (ai, &va) in self.vc.iter().enumerate() {
+                for (j, (&c, &u)) in self.entry(va, p).iter().zip(&r[ai * n..(ai + 1) * n]).enumerate() {
+                    b[j * nx + p] += h * c * u;
                 }
-                b[i * nx + p] += h * s;
-            }
-            for (ai, &v) in self.vc.iter().enumerate() {
-                b[i * nx + v] = self.tv[i * nv + ai];
             }
         }
+        for (ai, &v) in self.vc.iter().enumerate() {
+            for j in 0..n {
+                b[j * nx + v] = ts[ai * n + j];
+            }
+        }
+        self.z = z;
+        self.r = r;
+        self.tv = tv;
     }
 }
 

@@ -345,3 +345,52 @@ fn sqp_backends_agree_with_active_control_bounds() {
         assert!((uc[0] - ud[0]).abs() < 1e-7, "{} vs {}", uc[0], ud[0]);
     }
 }
+
+#[test]
+fn a_supplied_cholesky_factor_gives_the_same_solution() {
+    // solve_factored with L of H (nalgebra's Cholesky, an independent factorisation) against
+    // solve with H: the same active set, iterations and multipliers, x to rounding (the two
+    // factors differ at rounding level, and the unconstrained minimiser comes from triangular
+    // solves instead of J Jᵀ). Cases with no violated row (J never formed), equalities, and
+    // elastic rows; a factor with a zero pivot is NotConvex.
+    let mut rng = stream(13, "qp_dense.factored");
+    let (mut qp, mut qf) = (
+        DenseQp::new(1, DenseQpSettings::default()).unwrap(),
+        DenseQp::new(1, DenseQpSettings::default()).unwrap(),
+    );
+    let mut unconstrained = 0;
+    for case in 0..60 {
+        let n = rng.random_range(2..=25);
+        let h = random_spd(&mut rng, n);
+        let g: Vec<f64> = (0..n).map(|_| 3.0 * normal(&mut rng)).collect();
+        let m = rng.random_range(0..=2 * n);
+        let a = DMatrix::from_fn(m, n, |_, _| normal(&mut rng));
+        // Wide right-hand sides in every third case: nothing violated at −H⁻¹g.
+        let wide = if case % 3 == 0 { 1e3 } else { 1.0 };
+        let b: Vec<f64> = (0..m).map(|_| wide * (0.5 + normal(&mut rng).abs())).collect();
+        let kinds: Vec<RowKind> = (0..m)
+            .map(|i| match i % 4 {
+                0 if case % 2 == 1 && i < n / 2 => RowKind::Eq,
+                1 => RowKind::Elastic(rng.random_range(0.5..5.0)),
+                _ => RowKind::Le,
+            })
+            .collect();
+        let l = h.clone().cholesky().unwrap().unpack();
+        let s1 = qp.solve(&h, &g, &a, &b, &kinds).unwrap();
+        let s2 = qf.solve_factored(&l, &g, &a, &b, &kinds).unwrap();
+        assert_eq!(s1, s2, "case {case}");
+        if s1 != QpStatus::Solved {
+            continue;
+        }
+        check_kkt(&qf, &h, &g, &a, &b, &kinds);
+        assert_eq!(qp.iterations(), qf.iterations(), "case {case}");
+        unconstrained += usize::from(qf.iterations() == 0 && !kinds.contains(&RowKind::Eq));
+        assert_close(qf.x(), qp.x(), 1e-11, &format!("factored case {case} (n = {n}, m = {m})"));
+        assert_close(qf.multipliers(), qp.multipliers(), 1e-10, &format!("factored multipliers {case}"));
+    }
+    assert!(unconstrained >= 5, "only {unconstrained} unconstrained cases");
+    let mut l = DMatrix::identity(3, 3);
+    l[(1, 1)] = 0.0;
+    let a = DMatrix::zeros(0, 3);
+    assert_eq!(qf.solve_factored(&l, &[1.0, 2.0, 3.0], &a, &[], &[]).unwrap(), QpStatus::NotConvex);
+}

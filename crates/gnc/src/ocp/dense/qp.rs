@@ -117,6 +117,8 @@ pub struct DenseQp {
     at: Vec<f64>,
     mult: Vec<f64>,
     iterations: usize,
+    // J not yet formed from the Cholesky factor held in R's storage ([`DenseQp::solve_factored`]).
+    j_pending: bool,
 }
 
 /// Which step length limited a Goldfarb–Idnani step.
@@ -176,6 +178,7 @@ impl DenseQp {
             at: Vec::new(),
             mult: Vec::new(),
             iterations: 0,
+            j_pending: false,
         })
     }
 
@@ -249,15 +252,76 @@ impl DenseQp {
             return Ok(QpStatus::NotConvex);
         }
         self.unconstrained_minimum(g);
+        Ok(self.active_set(a, b, kinds))
+    }
+
+    /// Solve the QP for H = LLᵀ given by its Cholesky factor `l` (n × n, lower triangle read:
+    /// e.g. a factor the caller already has from checking H's definiteness). The Cholesky
+    /// factorisation is skipped, and J = L⁻ᵀ is formed only when a constraint is to be added:
+    /// a QP whose unconstrained minimiser −L⁻ᵀL⁻¹g satisfies every row costs two triangular
+    /// solves. [`QpStatus::NotConvex`] when a diagonal entry of L is not positive or the
+    /// data are not finite.
+    ///
+    /// # Errors
+    /// As [`solve`](Self::solve), with L in the place of H.
+    pub fn solve_factored(
+        &mut self,
+        l: &DMatrix<f64>,
+        g: &[f64],
+        a: &DMatrix<f64>,
+        b: &[f64],
+        kinds: &[RowKind],
+    ) -> Result<QpStatus, OcpError> {
+        check_dims(l, g, a, b, kinds)?;
+        self.reset(a, g.len(), b.len());
+        let n = self.n;
+        let finite = [g, a.as_slice(), b].into_iter().all(crate::ocp::all_finite)
+            && (0..n).all(|i| {
+                let d = l[(i, i)];
+                d > 0.0 && d.is_finite() && l.column(i).rows(i, n - i).iter().all(|v| v.is_finite())
+            })
+            && kinds.iter().all(|k| match *k {
+                RowKind::Elastic(rho) => rho.is_finite() && rho > 0.0,
+                _ => true,
+            });
+        if !finite {
+            self.x.fill(0.0);
+            return Ok(QpStatus::NotConvex);
+        }
+        // L into R's storage, where `form_j` takes it from (its lower triangle only).
+        let rs = self.r.as_mut_slice();
+        super::kernels::copy(rs, l.as_slice());
+        // x = −L⁻ᵀ(L⁻¹g): forward by columns (axpys), backward by dot products of columns.
+        let x = self.x.as_mut_slice();
+        x.copy_from_slice(g);
+        for (c, col) in rs.chunks_exact(n.max(1)).enumerate().take(n) {
+            let v = x[c] / col[c];
+            x[c] = v;
+            for (xi, &lic) in x[c + 1..].iter_mut().zip(&col[c + 1..]) {
+                *xi -= lic * v;
+            }
+        }
+        for c in (0..n).rev() {
+            let col = &rs[c * n..(c + 1) * n];
+            let s = x[c] - super::kernels::dot(&col[c + 1..], &x[c + 1..]);
+            x[c] = s / col[c];
+        }
+        x.iter_mut().for_each(|v| *v = -*v);
+        self.j_pending = true;
+        Ok(self.active_set(a, b, kinds))
+    }
+
+    /// From the unconstrained minimiser: the equalities, then the most violated rows in turn.
+    fn active_set(&mut self, a: &DMatrix<f64>, b: &[f64], kinds: &[RowKind]) -> QpStatus {
         if let Some(status) = self.add_equalities(a, b, kinds) {
-            return Ok(status);
+            return status;
         }
         loop {
             let Some(p) = self.most_violated(b, kinds) else {
-                return Ok(self.finish(QpStatus::Solved, kinds));
+                return self.finish(QpStatus::Solved, kinds);
             };
             if let Some(status) = self.add_constraint(a, b, kinds, p) {
-                return Ok(status);
+                return status;
             }
         }
     }
@@ -265,6 +329,7 @@ impl DenseQp {
     /// Size the workspace for n variables and m rows, nothing active, and the rows' norms.
     fn reset(&mut self, a: &DMatrix<f64>, n: usize, m: usize) {
         self.resize(n);
+        self.j_pending = false;
         self.iterations = 0;
         self.mult.clear();
         self.mult.resize(m, 0.0);
@@ -303,6 +368,7 @@ impl DenseQp {
             if kinds[i] != RowKind::Eq {
                 continue;
             }
+            self.form_j_if_pending();
             self.set_np(a, i);
             self.directions();
             let s = self.slack(b, i);
@@ -361,6 +427,7 @@ impl DenseQp {
             _ => f64::INFINITY,
         };
         let mut up = 0.0;
+        self.form_j_if_pending();
         loop {
             self.iterations += 1;
             if self.iterations > self.settings.max_iter {
@@ -512,6 +579,22 @@ impl DenseQp {
                 *v /= dcc;
             }
         }
+        self.form_j();
+        true
+    }
+
+    /// [`form_j`](Self::form_j) when [`solve_factored`](Self::solve_factored) left it pending.
+    fn form_j_if_pending(&mut self) {
+        if self.j_pending {
+            self.form_j();
+        }
+    }
+
+    /// J = L⁻ᵀ from the lower Cholesky factor L in R's storage; R cleared.
+    fn form_j(&mut self) {
+        let n = self.n;
+        self.j_pending = false;
+        let l = self.r.as_slice();
         // J = L⁻ᵀ (upper triangular): column i from the columns before it.
         self.j.fill(0.0);
         let js = self.j.as_mut_slice();
@@ -531,7 +614,6 @@ impl DenseQp {
             }
         }
         self.r.fill(0.0);
-        true
     }
 
     /// Add row p (multiplier u) to the active set: Givens rotations zero d below position q.

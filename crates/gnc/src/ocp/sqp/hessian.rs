@@ -173,6 +173,7 @@ impl SqpSolver {
         let base = prox * scale;
         // The unmodified Hessian (plus the proximal term) first: the usual case.
         let plain = self.shifted_cholesky(false, base + tiny);
+        self.hr_chol = plain;
         // Indefinite on the equality rows' directions only? Add ½ Σ ρ_r (G_r Q d + e_r)² over
         // the equality rows of g (e_r their linearised residual at d = 0): zero with zero
         // gradient on the QP's feasible set, so neither the step nor the multipliers change,
@@ -197,7 +198,8 @@ impl SqpSolver {
                     let g = self.gred.row(r).transpose();
                     self.haug.ger(rho, &g, &g, 1.0);
                 }
-                if self.shifted_cholesky(true, base + tiny).is_some() {
+                if let Some(ratio) = self.shifted_cholesky(true, base + tiny) {
+                    self.hr_chol = Some(ratio);
                     self.hr.copy_from(&self.haug);
                     self.add_to_diagonal(base);
                     self.add_augmented_linear_term();
@@ -205,17 +207,21 @@ impl SqpSolver {
                 }
             }
             self.aug_rho.iter_mut().for_each(|v| *v = 0.0);
+            // (`gram` now holds a failed factorisation.)
+            self.hr_chol = None;
         }
         let mut delta = base;
         let mut convexified = false;
         if plain.is_none() {
+            self.hr_chol = None;
             loop {
                 convexified = true;
                 delta = if delta <= base { base + 1e-8 * scale } else { base + (delta - base) * 4.0 };
                 if delta > self.settings.max_regularization {
                     return None;
                 }
-                if self.shifted_cholesky(false, delta + tiny).is_some() {
+                if let Some(ratio) = self.shifted_cholesky(false, delta + tiny) {
+                    self.hr_chol = Some(ratio);
                     break;
                 }
             }

@@ -239,8 +239,14 @@ pub struct SqpSolver {
     zfull: DMatrix<f64>,
     // Householder scalars of the in-place QR of `zfull` (the fallback of CholeskyQR2).
     qr_diag: Vec<f64>,
-    // Gram matrix / Cholesky factor of CholeskyQR2 (nf × nf).
+    // Gram matrix / Cholesky factor of CholeskyQR2 (nf × nf); after `regularize`, the
+    // Cholesky factor of H_r + 1e-12·scale·I.
     gram: DMatrix<f64>,
+    // Some(pivot ratio) while `gram` holds that factor of the current H_r.
+    hr_chol: Option<f64>,
+    // The dense QP takes H_r by `gram`'s factor (real-time iterations with a well-conditioned
+    // H_r: the QP's own Cholesky factorisation is saved).
+    qp_factored: bool,
     // Qᵀ and (HQ)ᵀ (nf × (ny + nw)): rows of Q contiguous for the element-block products.
     qt: DMatrix<f64>,
     hqt: DMatrix<f64>,
@@ -418,6 +424,8 @@ impl SqpSolver {
             zfull: DMatrix::zeros(ny + nw, nf),
             qr_diag: vec![0.0; nf],
             gram: DMatrix::zeros(nf, nf),
+            hr_chol: None,
+            qp_factored: false,
             qt: DMatrix::zeros(nf, ny + nw),
             hqt: DMatrix::zeros(nf, ny + nw),
             haug: DMatrix::zeros(nf, nf),
@@ -600,6 +608,8 @@ impl SqpSolver {
         self.stats.reserve(self.settings.max_iter + 1);
         self.lambda_estimated = true;
         self.coordinate_basis = false;
+        self.hr_chol = None;
+        self.qp_factored = false;
         self.tr = f64::INFINITY;
         self.gn_on = false;
         Ok(())

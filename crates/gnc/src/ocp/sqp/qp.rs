@@ -206,8 +206,14 @@ impl SqpSolver {
 
     fn solve_qp_dense_with(&mut self, qp: &mut DenseQp) -> Result<Option<u32>, OcpError> {
         self.fill_dense_rows();
-        let mut status = qp.solve(&self.hr, self.gr.as_slice(), &self.dq_a, &self.dq_b, &self.dq_kinds)?;
+        let mut status = if self.qp_factored {
+            qp.solve_factored(&self.gram, self.gr.as_slice(), &self.dq_a, &self.dq_b, &self.dq_kinds)?
+        } else {
+            qp.solve(&self.hr, self.gr.as_slice(), &self.dq_a, &self.dq_b, &self.dq_kinds)?
+        };
         if status == QpStatus::NotConvex {
+            self.qp_factored = false;
+            self.hr_chol = None;
             // Positive definite only through the rounding-level shift of `regularize`: no
             // curvature along some directions (a control that enters linearly, a linear cost).
             // A proximal term keeps the QP strictly convex and the step finite; the line

@@ -61,6 +61,11 @@ impl SqpSolver {
             self.reduced_hessian(nlp, &mut pr)?
         };
         self.rti_ready = delta.is_some();
+        // The feedback's QP takes H_r by the regularisation's Cholesky factor (of H_r plus a
+        // 1e-12 relative shift) when H_r is well conditioned (pivot ratio above 1e-4, cond
+        // below ~1e8: the shift moves the step by at most ~1e-4 relative); else the QP
+        // factorises H_r itself and keeps its guard against directions of no curvature.
+        self.qp_factored = self.rti_ready && self.hr_chol.is_some_and(|ratio| ratio > 1e-4);
         Ok(self.rti_ready)
     }
 
@@ -99,7 +104,9 @@ impl SqpSolver {
         self.add_augmented_linear_term();
         self.update_qp_bounds();
         self.screen_bounds();
-        let Some(qp_iters) = self.solve_qp_screened(0.0)? else { return Ok(report) };
+        let qp = self.solve_qp_screened(0.0);
+        self.qp_factored = false;
+        let Some(qp_iters) = qp? else { return Ok(report) };
         self.multipliers_from_qp();
         self.step_from_qp();
         // The Gauss–Newton Hessian needs no λ, so none is estimated (a J_yᵀ solve saved);

@@ -288,7 +288,8 @@ impl DenseQp {
             self.x.fill(0.0);
             return Ok(QpStatus::NotConvex);
         }
-        // L into R's storage, where `form_j` takes it from (its lower triangle only).
+        // L into R's storage, where `form_j_if_pending` takes it from (it reads Lᵀ's upper
+        // triangle: L's lower one only).
         let rs = self.r.as_mut_slice();
         super::kernels::copy(rs, l.as_slice());
         // x = −L⁻ᵀ(L⁻¹g): forward by columns (axpys), backward by dot products of columns.
@@ -583,11 +584,25 @@ impl DenseQp {
         true
     }
 
-    /// [`form_j`](Self::form_j) when [`solve_factored`](Self::solve_factored) left it pending.
+    /// J = L⁻ᵀ when [`solve_factored`](Self::solve_factored) left it pending: by faer's
+    /// blocked SIMD triangular solve LᵀJ = I (several times faster than the entry-order
+    /// [`form_j`](Self::form_j) at these sizes; the factored path does not promise the
+    /// rounding of [`solve`](Self::solve)); R cleared.
     fn form_j_if_pending(&mut self) {
-        if self.j_pending {
-            self.form_j();
+        if !self.j_pending {
+            return;
         }
+        self.j_pending = false;
+        let n = self.n;
+        let js = self.j.as_mut_slice();
+        js.fill(0.0);
+        js.iter_mut().step_by(n + 1).for_each(|v| *v = 1.0);
+        faer::linalg::triangular_solve::solve_upper_triangular_in_place(
+            super::kernels::fref(&self.r).transpose(),
+            super::kernels::fmut(&mut self.j),
+            faer::Par::Seq,
+        );
+        self.r.fill(0.0);
     }
 
     /// J = L⁻ᵀ from the lower Cholesky factor L in R's storage; R cleared.

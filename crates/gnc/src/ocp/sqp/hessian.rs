@@ -55,20 +55,31 @@ impl SqpSolver {
     ) -> Result<Option<f64>, OcpError> {
         nlp.gauss_newton_values(&self.y, &self.w, &mut self.gn_rows, &mut self.blocks)?;
         self.gn_on = true;
-        // R Q over R's structural nonzeros (interleaved across rows), column by column of Q
-        // (contiguous), then one product (RQ)ᵀ(RQ).
+        // R Q over R's structural nonzeros by rows (CSR), column by column of Q (contiguous),
+        // then one product (RQ)ᵀ(RQ). (The interleaved list `gn_nz` serves H dz.)
         let nr = self.gn_rows.nrows();
         let rs = self.gn_rows.as_slice();
         for (val, &(r, v)) in self.gn_val.iter_mut().zip(&self.gn_nz) {
             *val = rs[r + v * nr];
         }
+        let (ptr, cols) = (&self.gn_ptr, &self.gn_cols);
+        for r in 0..nr {
+            for t in ptr[r]..ptr[r + 1] {
+                self.gn_csr_val[t] = rs[r + cols[t] * nr];
+            }
+        }
+        let vals = &self.gn_csr_val;
         let ld = self.qbasis.nrows();
         let qs = self.qbasis.as_slice();
         let rq = self.gn_red.as_mut_slice();
-        rq.fill(0.0);
         for (out, q) in rq.chunks_exact_mut(nr).zip(qs.chunks_exact(ld)) {
-            for (&c, &(r, v)) in self.gn_val.iter().zip(&self.gn_nz) {
-                out[r] += c * q[v];
+            for (r, o) in out.iter_mut().enumerate() {
+                let (a, b) = (ptr[r], ptr[r + 1]);
+                let mut s = 0.0;
+                for (&c, &v) in vals[a..b].iter().zip(&cols[a..b]) {
+                    s += c * q[v];
+                }
+                *o = s;
             }
         }
         kernels::gemm_tn(&mut self.hr, &self.gn_red, &self.gn_red);
@@ -171,9 +182,17 @@ impl SqpSolver {
         let scale = (0..nw).fold(1.0f64, |m, i| m.max(self.hr[(i, i)].abs()));
         let tiny = 1e-12 * scale;
         let base = prox * scale;
-        // The unmodified Hessian (plus the proximal term) first: the usual case.
-        let plain = self.shifted_cholesky(false, base + tiny);
-        self.hr_chol = plain;
+        // The unmodified Hessian (plus the proximal term) first: the usual case. (Exactly
+        // unmodified first when its factor is to serve the QP, `exact_factor`.)
+        self.hr_exact = false;
+        let mut plain = None;
+        if self.exact_factor {
+            plain = self.shifted_cholesky(false, base);
+            self.hr_exact = plain.is_some();
+        }
+        if plain.is_none() {
+            plain = self.shifted_cholesky(false, base + tiny);
+        }
         // Indefinite on the equality rows' directions only? Add ½ Σ ρ_r (G_r Q d + e_r)² over
         // the equality rows of g (e_r their linearised residual at d = 0): zero with zero
         // gradient on the QP's feasible set, so neither the step nor the multipliers change,
@@ -198,8 +217,8 @@ impl SqpSolver {
                     let g = self.gred.row(r).transpose();
                     self.haug.ger(rho, &g, &g, 1.0);
                 }
-                if let Some(ratio) = self.shifted_cholesky(true, base + tiny) {
-                    self.hr_chol = Some(ratio);
+                self.hr_exact = false;
+                if self.shifted_cholesky(true, base + tiny).is_some() {
                     self.hr.copy_from(&self.haug);
                     self.add_to_diagonal(base);
                     self.add_augmented_linear_term();
@@ -207,21 +226,17 @@ impl SqpSolver {
                 }
             }
             self.aug_rho.iter_mut().for_each(|v| *v = 0.0);
-            // (`gram` now holds a failed factorisation.)
-            self.hr_chol = None;
         }
         let mut delta = base;
         let mut convexified = false;
         if plain.is_none() {
-            self.hr_chol = None;
             loop {
                 convexified = true;
                 delta = if delta <= base { base + 1e-8 * scale } else { base + (delta - base) * 4.0 };
                 if delta > self.settings.max_regularization {
                     return None;
                 }
-                if let Some(ratio) = self.shifted_cholesky(false, delta + tiny) {
-                    self.hr_chol = Some(ratio);
+                if self.shifted_cholesky(false, delta + tiny).is_some() {
                     break;
                 }
             }

@@ -201,6 +201,8 @@ pub struct SqpSolver {
     ng: usize,
     nf: usize,
     free: Vec<usize>,
+    // Workspace of `refresh_bounds`: w's and g's lower and upper bounds.
+    bounds_scratch: [Vec<f64>; 4],
     /// Dependent variables.
     pub y: Vec<f64>,
     /// Independent variables.
@@ -240,12 +242,15 @@ pub struct SqpSolver {
     // Householder scalars of the in-place QR of `zfull` (the fallback of CholeskyQR2).
     qr_diag: Vec<f64>,
     // Gram matrix / Cholesky factor of CholeskyQR2 (nf × nf); after `regularize`, the
-    // Cholesky factor of H_r + 1e-12·scale·I.
+    // Cholesky factor it tested H_r by.
     gram: DMatrix<f64>,
-    // Some(pivot ratio) while `gram` holds that factor of the current H_r.
-    hr_chol: Option<f64>,
-    // The dense QP takes H_r by `gram`'s factor (real-time iterations with a well-conditioned
-    // H_r: the QP's own Cholesky factorisation is saved).
+    // `regularize` tests H_r's definiteness without the rounding-level shift first, so that
+    // its factor is H_r's own (real-time iterations: the QP reuses it) ...
+    exact_factor: bool,
+    // ... and `gram` holds the Cholesky factor of the current H_r itself, entry for entry
+    // the dense QP's own factorisation of it.
+    hr_exact: bool,
+    // The dense QP takes H_r by `gram` (its Cholesky factorisation saved).
     qp_factored: bool,
     // Qᵀ and (HQ)ᵀ (nf × (ny + nw)): rows of Q contiguous for the element-block products.
     qt: DMatrix<f64>,
@@ -268,6 +273,11 @@ pub struct SqpSolver {
     // the last linearisation.
     gn_nz: Vec<(usize, usize)>,
     gn_val: Vec<f64>,
+    // R's pattern by rows: row r's entries at gn_ptr[r]..gn_ptr[r + 1], columns `gn_cols`
+    // (ascending), values `gn_csr_val`.
+    gn_ptr: Vec<usize>,
+    gn_cols: Vec<usize>,
+    gn_csr_val: Vec<f64>,
     gn_red: DMatrix<f64>,
     gn_tmp: Vec<f64>,
     gn_on: bool,
@@ -380,6 +390,16 @@ impl SqpSolver {
         // go to different rows, so the sums R Q and R dz form no dependency chain.
         gn_nz.sort_unstable();
         gn_nz.dedup();
+        // The same pattern by rows (CSR, columns ascending): R Q row by row, each row's sum in
+        // a register.
+        let mut gn_ptr = vec![0usize; nr + 1];
+        for &(r, _) in &gn_nz {
+            gn_ptr[r + 1] += 1;
+        }
+        for r in 0..nr {
+            gn_ptr[r + 1] += gn_ptr[r];
+        }
+        let gn_cols: Vec<usize> = gn_nz.iter().map(|&(_, v)| v).collect();
         let mut seen = vec![0usize; nr];
         let mut keyed: Vec<(usize, (usize, usize))> = gn_nz
             .iter()
@@ -397,6 +417,7 @@ impl SqpSolver {
             ng,
             nf,
             free,
+            bounds_scratch: Default::default(),
             y: vec![0.0; ny],
             w: vec![0.0; nw],
             lambda: vec![0.0; ny],
@@ -424,7 +445,8 @@ impl SqpSolver {
             zfull: DMatrix::zeros(ny + nw, nf),
             qr_diag: vec![0.0; nf],
             gram: DMatrix::zeros(nf, nf),
-            hr_chol: None,
+            exact_factor: false,
+            hr_exact: false,
             qp_factored: false,
             qt: DMatrix::zeros(nf, ny + nw),
             hqt: DMatrix::zeros(nf, ny + nw),
@@ -439,6 +461,9 @@ impl SqpSolver {
             blocks,
             gn_rows: DMatrix::zeros(nr, ny + nw),
             gn_val: vec![0.0; gn_nz.len()],
+            gn_csr_val: vec![0.0; gn_nz.len()],
+            gn_ptr,
+            gn_cols,
             gn_nz,
             gn_red: DMatrix::zeros(nr, nf),
             gn_tmp: vec![0.0; nr],
@@ -531,11 +556,18 @@ impl SqpSolver {
     /// [`OcpError::Dimension`] when the set of fixed components of w changes (build a new
     /// solver for a problem with a different structure).
     pub fn refresh_bounds<N: CondensedNlp + ?Sized>(&mut self, nlp: &N) -> Result<(), OcpError> {
-        let (mut wlo, mut whi) = (self.wlo.clone(), self.whi.clone());
-        let (mut glo, mut ghi) = (self.glo.clone(), self.ghi.clone());
-        nlp.w_bounds(&mut wlo, &mut whi);
-        nlp.g_bounds(&mut glo, &mut ghi);
-        let free: Vec<usize> = (0..self.nw).filter(|&i| wlo[i] < whi[i]).collect();
+        // The new bounds into the scratch vectors (their allocations reused: a control loop
+        // refreshes bounds several times per sample), swapped in when the structure holds.
+        let mut b = std::mem::take(&mut self.bounds_scratch);
+        {
+            let [wlo, whi, glo, ghi] = &mut b;
+            wlo.clone_from(&self.wlo);
+            whi.clone_from(&self.whi);
+            glo.clone_from(&self.glo);
+            ghi.clone_from(&self.ghi);
+            nlp.w_bounds(wlo, whi);
+            nlp.g_bounds(glo, ghi);
+        }
         let same_kind = |lo: &[f64], hi: &[f64], lo0: &[f64], hi0: &[f64]| {
             (0..lo.len()).all(|i| {
                 (lo[i] == hi[i]) == (lo0[i] == hi0[i])
@@ -543,18 +575,25 @@ impl SqpSolver {
                     && hi[i].is_finite() == hi0[i].is_finite()
             })
         };
-        if free != self.free
-            || !same_kind(&wlo, &whi, &self.wlo, &self.whi)
-            || !same_kind(&glo, &ghi, &self.glo, &self.ghi)
-        {
-            return Err(OcpError::Dimension { what: "bound structure", expected: self.nf, got: free.len() });
+        // The same free components of w, in order (as `free`), and the same kinds of bounds.
+        let mut free = (0..self.nw).filter(|&i| b[0][i] < b[1][i]);
+        let same_free = self.free.iter().all(|&i| free.next() == Some(i)) && free.next().is_none();
+        let ok = same_free
+            && same_kind(&b[0], &b[1], &self.wlo, &self.whi)
+            && same_kind(&b[2], &b[3], &self.glo, &self.ghi);
+        if !ok {
+            let free = (0..self.nw).filter(|&i| b[0][i] < b[1][i]).count();
+            self.bounds_scratch = b;
+            return Err(OcpError::Dimension { what: "bound structure", expected: self.nf, got: free });
         }
-        self.qlo.clone_from(&wlo);
-        self.qhi.clone_from(&whi);
-        self.wlo = wlo;
-        self.whi = whi;
-        self.glo = glo;
-        self.ghi = ghi;
+        let [wlo, whi, glo, ghi] = &mut b;
+        self.qlo.clone_from(wlo);
+        self.qhi.clone_from(whi);
+        std::mem::swap(&mut self.wlo, wlo);
+        std::mem::swap(&mut self.whi, whi);
+        std::mem::swap(&mut self.glo, glo);
+        std::mem::swap(&mut self.ghi, ghi);
+        self.bounds_scratch = b;
         Ok(())
     }
 
@@ -608,7 +647,8 @@ impl SqpSolver {
         self.stats.reserve(self.settings.max_iter + 1);
         self.lambda_estimated = true;
         self.coordinate_basis = false;
-        self.hr_chol = None;
+        self.exact_factor = false;
+        self.hr_exact = false;
         self.qp_factored = false;
         self.tr = f64::INFINITY;
         self.gn_on = false;

@@ -213,7 +213,7 @@ impl SqpSolver {
         };
         if status == QpStatus::NotConvex {
             self.qp_factored = false;
-            self.hr_chol = None;
+            self.hr_exact = false;
             // Positive definite only through the rounding-level shift of `regularize`: no
             // curvature along some directions (a control that enters linearly, a linear cost).
             // A proximal term keeps the QP strictly convex and the step finite; the line

@@ -50,6 +50,7 @@ impl SqpSolver {
         }
         let gauss_newton =
             self.settings.rti_hessian == RtiHessian::GaussNewton && nlp.gauss_newton_rows() > 0;
+        self.exact_factor = true;
         let delta = if gauss_newton {
             // No multipliers in this Hessian: λ comes from the step (`rti_feedback`).
             self.reduced_hessian_gauss_newton(nlp)?
@@ -60,12 +61,12 @@ impl SqpSolver {
             }
             self.reduced_hessian(nlp, &mut pr)?
         };
+        self.exact_factor = false;
         self.rti_ready = delta.is_some();
-        // The feedback's QP takes H_r by the regularisation's Cholesky factor (of H_r plus a
-        // 1e-12 relative shift) when H_r is well conditioned (pivot ratio above 1e-4, cond
-        // below ~1e8: the shift moves the step by at most ~1e-4 relative); else the QP
+        // The feedback's QP takes H_r by the regularisation's Cholesky factor when that is
+        // H_r's own (positive definite without any shift: the usual case); else the QP
         // factorises H_r itself and keeps its guard against directions of no curvature.
-        self.qp_factored = self.rti_ready && self.hr_chol.is_some_and(|ratio| ratio > 1e-4);
+        self.qp_factored = self.rti_ready && self.hr_exact;
         Ok(self.rti_ready)
     }
 

@@ -14,16 +14,21 @@ impl SqpSolver {
     /// the linearised dynamics residual that zp removes, `None` on non-finite factors (a
     /// singular J_y).
     pub(super) fn condense<N: CondensedNlp + ?Sized>(&mut self, nlp: &mut N) -> Option<f64> {
-        let (ny, nf) = (self.ny, self.nf);
+        let ny = self.ny;
         // Only the free columns of J_w enter S.
         self.rhs.column_mut(0).copy_from_slice(&self.c);
         for (jf, &j) in self.free.iter().enumerate() {
             self.rhs.column_mut(jf + 1).copy_from(&self.jw.column(j));
         }
         nlp.solve_jy(&mut self.rhs);
-        // rhs column 0 = −a, columns 1.. = −S.
-        self.rhs.as_mut_slice().iter_mut().for_each(|v| *v = -*v);
-        if !crate::ocp::all_finite(self.rhs.as_slice()) {
+        // rhs column 0 = a = J_y⁻¹c, columns 1.. = −S (negated as they are copied into Z).
+        // (The orthonormal basis is built from a checked Z; the coordinate basis is checked
+        // as Q below — a non-finite column of S stays non-finite through the equilibration.)
+        if !crate::ocp::all_finite(if self.coordinate_basis {
+            &self.rhs.as_slice()[..ny]
+        } else {
+            self.rhs.as_slice()
+        }) {
             return None;
         }
         // Orthonormal basis Q of the null space of J = [J_y J_w]: thin QR of Z = [S; I].
@@ -32,8 +37,15 @@ impl SqpSolver {
         // (The S rows are all overwritten: clear the E rows only.)
         // (A real-time iteration may take Z itself, `RtiBasis::Coordinate`.)
         let z = if self.coordinate_basis { &mut self.qbasis } else { &mut self.zfull };
-        z.view_mut((0, 0), (ny, nf)).copy_from(&self.rhs.columns(1, nf));
-        z.view_mut((ny, 0), (self.nw, nf)).fill(0.0);
+        let ld = ny + self.nw;
+        for (zc, sc) in z.as_mut_slice().chunks_exact_mut(ld).zip(self.rhs.as_slice()[ny..].chunks_exact(ny))
+        {
+            let (top, bottom) = zc.split_at_mut(ny);
+            for (t, &v) in top.iter_mut().zip(sc) {
+                *t = -v;
+            }
+            bottom.fill(0.0);
+        }
         for (jf, &j) in self.free.iter().enumerate() {
             z[(ny + j, jf)] = 1.0;
         }
@@ -47,7 +59,7 @@ impl SqpSolver {
         }
         // Minimum-norm particular solution zp of J dz = −c and the offsets g0 = g + G zp.
         for v in 0..ny {
-            self.corr[(v, 0)] = -self.rhs[(v, 0)];
+            self.corr[(v, 0)] = self.rhs[(v, 0)];
         }
         self.offsets_from_corr();
         let theta = self.relax_into_trust_region();

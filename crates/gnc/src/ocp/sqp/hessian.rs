@@ -47,8 +47,9 @@ impl SqpSolver {
     /// The real-time iteration's regularised reduced Hessian with the Gauss–Newton Hessian
     /// RᵀR + Σ blocks of the NLP (`rti_hessian`): H_r = (RQ)ᵀ(RQ) (R by its structural
     /// nonzeros, [`CondensedNlp::gauss_newton_pattern`]) plus the reduction of the
-    /// nonzero blocks alone, and g_r; returns δ as [`reduced_hessian`](Self::reduced_hessian).
-    /// The caller checks that the NLP offers it.
+    /// nonzero blocks alone; returns δ as [`reduced_hessian`](Self::reduced_hessian). Not
+    /// g_r: the feedback forms it, once the fixed components' change (the particular
+    /// solution) is known. The caller checks that the NLP offers it.
     pub(super) fn reduced_hessian_gauss_newton<N: CondensedNlp + ?Sized>(
         &mut self,
         nlp: &mut N,
@@ -85,7 +86,6 @@ impl SqpSolver {
         kernels::gemm_tn(&mut self.hr, &self.gn_red, &self.gn_red);
         self.add_nonzero_blocks();
         self.symmetrise_hr();
-        self.linear_term();
         Ok(self.regularize(0.0).map(|(delta, _)| delta))
     }
 

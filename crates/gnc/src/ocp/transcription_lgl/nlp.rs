@@ -212,20 +212,28 @@ where
         let nr = C::RESIDUALS;
         // The rows' nonzero pattern is fixed (node k's x and u): written in place, the rest
         // of `rows` stays zero as allocated.
+        let mut ok = true;
         for k in 0..=self.n {
             let s = (2.0 * self.h * self.lgl.weights()[k]).sqrt();
             for r in 0..nr {
                 let row = k * nr + r;
                 let g = &self.res_grad[row * nv..(row + 1) * nv];
                 for l in 0..NX {
-                    rows[(row, self.xi(k, l))] = s * g[l];
+                    let v = s * g[l];
+                    ok &= v.is_finite();
+                    rows[(row, self.xi(k, l))] = v;
                 }
                 for m in 0..NU {
-                    rows[(row, self.ui(k, m))] = s * g[NX + m];
+                    let v = s * g[NX + m];
+                    ok &= v.is_finite();
+                    rows[(row, self.ui(k, m))] = v;
                 }
             }
         }
-        finite(rows.as_slice(), "Gauss–Newton rows")?;
+        // (Only the entries written can be non-finite: the rest stay zero.)
+        if !ok {
+            return Err(OcpError::NonFinite { what: "Gauss–Newton rows" });
+        }
         // The exact curvature of the Mayer term (x_N only): the rest of the blocks are zero.
         for blk in blocks.iter_mut() {
             blk.fill(0.0);

@@ -71,7 +71,9 @@ impl<const NX: usize, const NU: usize, const NP: usize> LglSolution<NX, NU, NP> 
             v.iter_mut().for_each(|x| *x = 0.0);
             return;
         }
-        v.iter_mut().for_each(|x| *x /= s);
+        // One division, then products (a warm start forms a set of weights per node).
+        let inv = 1.0 / s;
+        v.iter_mut().for_each(|x| *x *= inv);
     }
     /// The state and control polynomials at time t, with `buf` as the weights' workspace (one
     /// set of weights for both; the same arithmetic as [`state_at`](Self::state_at) and

@@ -16,9 +16,12 @@ impl SqpSolver {
     pub(super) fn condense<N: CondensedNlp + ?Sized>(&mut self, nlp: &mut N) -> Option<f64> {
         let ny = self.ny;
         // Only the free columns of J_w enter S.
-        self.rhs.column_mut(0).copy_from_slice(&self.c);
-        for (jf, &j) in self.free.iter().enumerate() {
-            self.rhs.column_mut(jf + 1).copy_from(&self.jw.column(j));
+        {
+            let (rs, jws) = (self.rhs.as_mut_slice(), self.jw.as_slice());
+            rs[..ny].copy_from_slice(&self.c);
+            for (dst, &j) in rs[ny..].chunks_exact_mut(ny).zip(&self.free) {
+                dst.copy_from_slice(&jws[j * ny..(j + 1) * ny]);
+            }
         }
         nlp.solve_jy(&mut self.rhs);
         // rhs column 0 = a = J_y⁻¹c, columns 1.. = −S (negated as they are copied into Z).
@@ -49,12 +52,13 @@ impl SqpSolver {
         for (jf, &j) in self.free.iter().enumerate() {
             z[(ny + j, jf)] = 1.0;
         }
-        if self.coordinate_basis {
-            self.equilibrate_basis();
+        let finite = if self.coordinate_basis {
+            self.equilibrate_basis()
         } else {
             self.null_space_basis();
-        }
-        if !crate::ocp::all_finite(self.qbasis.as_slice()) {
+            crate::ocp::all_finite(self.qbasis.as_slice())
+        };
+        if !finite {
             return None;
         }
         // Minimum-norm particular solution zp of J dz = −c and the offsets g0 = g + G zp.
@@ -177,16 +181,21 @@ impl SqpSolver {
     /// trajectory to each free variable — spread over orders of magnitude (an early control
     /// moves every later state), and that spread, not the angles between the columns, is most
     /// of cond(Z): equilibrated, the reduced Hessian keeps the conditioning of the orthonormal
-    /// basis's at a fraction of its cost.
-    fn equilibrate_basis(&mut self) {
+    /// basis's at a fraction of its cost. Returns whether Z is finite (a finite norm is; else
+    /// the column is checked entry by entry).
+    fn equilibrate_basis(&mut self) -> bool {
         let ld = self.qbasis.nrows();
+        let mut finite = true;
         for col in self.qbasis.as_mut_slice().chunks_exact_mut(ld) {
             let nrm = kernels::norm_squared(col).sqrt();
             if nrm > 0.0 && nrm.is_finite() {
                 let inv = 1.0 / nrm;
                 col.iter_mut().for_each(|v| *v *= inv);
+            } else if !nrm.is_finite() {
+                finite &= crate::ocp::all_finite(col);
             }
         }
+        finite
     }
 
     /// `gred` = G Q over the nonzeros of G only (its rows are mostly bounds and terminal

@@ -153,6 +153,15 @@ fn check_dims(
     Ok(())
 }
 
+/// g, A and b finite, and every elastic penalty finite and positive.
+fn data_valid(g: &[f64], a: &DMatrix<f64>, b: &[f64], kinds: &[RowKind]) -> bool {
+    [g, a.as_slice(), b].into_iter().all(crate::ocp::all_finite)
+        && kinds.iter().all(|k| match *k {
+            RowKind::Elastic(rho) => rho.is_finite() && rho > 0.0,
+            _ => true,
+        })
+}
+
 impl DenseQp {
     /// A solver for n variables.
     ///
@@ -242,11 +251,7 @@ impl DenseQp {
     ) -> Result<QpStatus, OcpError> {
         check_dims(h, g, a, b, kinds)?;
         self.reset(a, g.len(), b.len());
-        let finite = [h.as_slice(), g, a.as_slice(), b].into_iter().all(crate::ocp::all_finite)
-            && kinds.iter().all(|k| match *k {
-                RowKind::Elastic(rho) => rho.is_finite() && rho > 0.0,
-                _ => true,
-            });
+        let finite = crate::ocp::all_finite(h.as_slice()) && data_valid(g, a, b, kinds);
         if !finite || !self.factorize(h) {
             self.x.fill(0.0);
             return Ok(QpStatus::NotConvex);
@@ -275,14 +280,10 @@ impl DenseQp {
         check_dims(l, g, a, b, kinds)?;
         self.reset(a, g.len(), b.len());
         let n = self.n;
-        let finite = [g, a.as_slice(), b].into_iter().all(crate::ocp::all_finite)
+        let finite = data_valid(g, a, b, kinds)
             && (0..n).all(|i| {
                 let d = l[(i, i)];
                 d > 0.0 && d.is_finite() && l.column(i).rows(i, n - i).iter().all(|v| v.is_finite())
-            })
-            && kinds.iter().all(|k| match *k {
-                RowKind::Elastic(rho) => rho.is_finite() && rho > 0.0,
-                _ => true,
             });
         if !finite {
             self.x.fill(0.0);
